@@ -1,0 +1,28 @@
+# vbench: two set-up commands, `make demo` and `make test`. Each creates .venv when missing.
+PYTHON ?= python3.11
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+
+.PHONY: demo test lint bench clean-venv
+
+$(STAMP): requirements.lock requirements-test.lock pyproject.toml
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q -r requirements.lock -r requirements-test.lock
+	$(PY) -m pip install -q --no-deps -e .
+	@touch $(STAMP)
+
+demo: $(STAMP)
+	@mkdir -p out
+	$(VENV)/bin/vbench road check --class D --speed-kmh 10 --duration-s 200 --seed 1 \
+	    --highpass-hz 0.1 --plot out/road_check_D_10kmh.png
+
+test: $(STAMP)
+	$(VENV)/bin/ruff check .
+	$(PY) -m pytest
+
+bench: $(STAMP)
+	$(PY) tests/bench/bench_road.py
+
+clean-venv:
+	rm -rf $(VENV)

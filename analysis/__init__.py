@@ -1,0 +1,1 @@
+"""vbench offline analysis: road spectra, metrics, reports (pure numpy/scipy, no ROS)."""

@@ -1,0 +1,56 @@
+"""Plot of a road profile's PSD against the ISO 8608 class bands (matplotlib, Agg)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from analysis.road_spectrum import ISO_CLASS_LETTERS, N0, fit_iso, welch_spatial
+from bench_nodes.road import RoadProfile
+
+
+def plot_road_psd(profile: RoadProfile, out: Path) -> Path:
+    """Write a log-log PNG: Welch PSD, band averages and fit over the ISO class bands."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    spec, fs, u = profile.spec, profile.fs_hz, profile.spec.speed_mps
+    n, g = welch_spatial(profile.w_m, fs, u)
+    fit = fit_iso(profile.w_m, fs, u, spec.n_lo, spec.n_hi)
+    fig, (ax, axt) = plt.subplots(
+        2, 1, figsize=(8.5, 8.0), gridspec_kw={"height_ratios": [3, 1.2]}, constrained_layout=True
+    )
+    nn = np.logspace(np.log10(spec.n_lo), np.log10(spec.n_hi), 50)
+    for i, c in enumerate(ISO_CLASS_LETTERS):
+        gm = 16e-6 * 4.0**i
+        lo, hi = gm / 2 * (nn / N0) ** -2, gm * 2 * (nn / N0) ** -2
+        ax.fill_between(nn, lo, hi, alpha=0.10 + 0.05 * (i % 2), color="0.4", lw=0)
+        ax.text(nn[-1] * 1.05, gm * (nn[-1] / N0) ** -2, c, va="center", fontsize=9)
+    sel = (n >= spec.n_lo) & (n <= spec.n_hi)
+    ax.loglog(n[sel], g[sel], lw=0.8, color="tab:blue", label="Welch PSD (Hann, 4 segments)")
+    ax.loglog(fit.n_c, fit.gd_c, "o", ms=4, color="tab:orange", label="periodogram, band means")
+    ax.loglog(
+        nn,
+        fit.gd_n0_m3 * (nn / N0) ** -fit.waviness,
+        "--",
+        color="k",
+        label=f"fit: Gd(n0)={fit.gd_n0_m3 * 1e6:.0f}e-6 m^3, w={fit.waviness:.2f} "
+        f"(class {fit.road_class})",
+    )
+    ax.set_xlim(spec.n_lo * 0.8, spec.n_hi * 1.35)
+    ax.set_xlabel("spatial frequency n (cycles/m)")
+    ax.set_ylabel("Gd(n) (m^3)")
+    ax.set_title(f"{spec.label()}, seed {profile.seed}, {spec.method}; ISO 8608 classes A-H")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(loc="lower left", fontsize=8)
+    axt.plot(profile.t_s, profile.w_m * 1e3, lw=0.5)
+    axt.set_xlabel("t (s)")
+    axt.set_ylabel("w (mm)")
+    axt.grid(True, alpha=0.3)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out

@@ -1,0 +1,1 @@
+"""vbench bench-side nodes: road signal, safety, recording, CLI orchestration."""

@@ -1,0 +1,1 @@
+"""The ``vbench`` command line: one console script with subcommands."""

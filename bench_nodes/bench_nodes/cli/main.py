@@ -1,0 +1,52 @@
+"""``vbench``: the user's entry point. Subcommands register themselves from small modules.
+
+Every error a user can cause prints one line on stderr and exits with code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import NoReturn
+
+from bench_nodes.errors import VbenchError
+
+EXIT_BAD_INPUT = 2
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """An ArgumentParser whose usage errors are one line and exit code 2."""
+
+    def error(self, message: str) -> NoReturn:
+        """Print ``vbench <cmd>: error: message`` and exit 2."""
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The full parser with every subcommand."""
+    from bench_nodes.cli import road
+
+    parser = OneLineParser(
+        prog="vbench", description="vbench: quarter-car suspension test bench on ROS 2 Jazzy"
+    )
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
+    road.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the CLI; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except VbenchError as exc:
+        print(f"vbench: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("vbench: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

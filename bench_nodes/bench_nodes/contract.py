@@ -1,0 +1,180 @@
+"""The vbench topic contract: every topic's name, type, units, frame, QoS and rate.
+
+This module is the single source of truth. Nodes, the recorder, the CLI and the tests import
+it; nothing else spells a topic name. It has no ROS imports at module level, so pure code (and
+the README table generator) can read it; :func:`qos_profile` builds the rclpy object on demand.
+
+Stamps: every sample message carries ``header.stamp = t0 + k / fs`` on the bench's sample
+clock, where ``k`` is the sample index of the run and ``t0`` the run's start on that clock.
+It is never the time a callback happened to run.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Literal
+
+SAMPLE_RATE_HZ = 1000
+"""Nominal sample rate of every streaming topic (Hz)."""
+
+ACTUATOR_JOINT = "actuator"
+SUSPENSION_JOINT = "suspension"
+TYRE_JOINT = "tyre"
+
+FRAME_ACTUATOR = "actuator"
+FRAME_SPRUNG_MASS = "sprung_mass"
+FRAME_BENCH = "bench"
+
+Reliability = Literal["reliable", "best_effort"]
+Durability = Literal["volatile", "transient_local"]
+
+
+@dataclass(frozen=True)
+class QosSpec:
+    """A QoS profile as data (depth in messages)."""
+
+    reliability: Reliability
+    durability: Durability
+    depth: int
+
+
+# 1 kHz streams: RELIABLE with a deep queue (10 s of samples). A Python subscriber that falls
+# more than `depth` behind loses data even on RELIABLE (ros2-runtime-facts.md), so the depth is
+# generous and the recorder counts what it got against what was sent.
+STREAM_QOS = QosSpec("reliable", "volatile", 10_000)
+STATUS_QOS = QosSpec("reliable", "volatile", 50)
+# The e-stop is latched: a late joiner still sees the last state.
+LATCHED_QOS = QosSpec("reliable", "transient_local", 1)
+
+
+@dataclass(frozen=True)
+class Topic:
+    """One contract topic."""
+
+    name: str
+    msg_type: str  # "pkg/msg/Type"
+    rate_hz: float | None  # nominal; None for event topics
+    frame_id: str
+    qos: QosSpec
+    fields: str  # the fields that carry data, with units
+
+    @property
+    def ros_type(self) -> str:
+        """The ROS type name as rosbag2 writes it (``pkg/msg/Type``)."""
+        return self.msg_type
+
+
+ACTUATOR_SETPOINT = Topic(
+    "/vbench/actuator/setpoint",
+    "sensor_msgs/msg/JointState",
+    SAMPLE_RATE_HZ,
+    FRAME_ACTUATOR,
+    STREAM_QOS,
+    'name=["actuator"]; position [m] (road displacement w); velocity [m/s] (dw/dt)',
+)
+ACTUATOR_FEEDBACK = Topic(
+    "/vbench/actuator/feedback",
+    "sensor_msgs/msg/JointState",
+    SAMPLE_RATE_HZ,
+    FRAME_ACTUATOR,
+    STREAM_QOS,
+    'name=["actuator"]; position [m] (measured); velocity [m/s]; effort [N] (actuator force)',
+)
+ACCELEROMETER = Topic(
+    "/vbench/sensors/accel",
+    "sensor_msgs/msg/Imu",
+    SAMPLE_RATE_HZ,
+    FRAME_SPRUNG_MASS,
+    STREAM_QOS,
+    "linear_acceleration x,y,z [m/s^2] (z vertical, gravity removed); "
+    "orientation_covariance[0] = -1 (no orientation); "
+    "linear_acceleration_covariance[0] = -1 flags a saturated sample",
+)
+DISPLACEMENT = Topic(
+    "/vbench/sensors/displacement",
+    "sensor_msgs/msg/JointState",
+    SAMPLE_RATE_HZ,
+    FRAME_BENCH,
+    STREAM_QOS,
+    'name=["suspension", "tyre"]; position [m] (pull-wire 0-0.25 m, pull-rod 0-0.10 m)',
+)
+STATUS = Topic(
+    "/vbench/status",
+    "diagnostic_msgs/msg/DiagnosticArray",
+    10.0,
+    FRAME_BENCH,
+    STATUS_QOS,
+    "one DiagnosticStatus per node: level, message, key/values (state, sample index, ...)",
+)
+ESTOP = Topic(
+    "/vbench/estop",
+    "std_msgs/msg/Bool",
+    None,
+    FRAME_BENCH,
+    LATCHED_QOS,
+    "data=true trips the bench at once (latched)",
+)
+
+TOPICS: tuple[Topic, ...] = (
+    ACTUATOR_SETPOINT,
+    ACTUATOR_FEEDBACK,
+    ACCELEROMETER,
+    DISPLACEMENT,
+    STATUS,
+    ESTOP,
+)
+
+ROAD_STOP_SERVICE = "/vbench/road/stop"
+"""std_srvs/srv/Trigger: the road node tapers out from wherever it is."""
+
+
+def qos_profile(spec: QosSpec) -> Any:
+    """Build the rclpy QoSProfile for a :class:`QosSpec`."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=spec.depth,
+        reliability=(
+            ReliabilityPolicy.RELIABLE
+            if spec.reliability == "reliable"
+            else ReliabilityPolicy.BEST_EFFORT
+        ),
+        durability=(
+            DurabilityPolicy.TRANSIENT_LOCAL
+            if spec.durability == "transient_local"
+            else DurabilityPolicy.VOLATILE
+        ),
+    )
+
+
+def msg_class(topic: Topic) -> Any:
+    """Import and return the Python message class of a topic."""
+    import importlib
+
+    pkg, _, name = topic.msg_type.split("/")
+    return getattr(importlib.import_module(f"{pkg}.msg"), name)
+
+
+def stamp_ns(t0_ns: int, k: int, fs_hz: int) -> int:
+    """Sample-clock stamp of sample ``k`` in ns: ``t0 + k / fs``, exact in integer arithmetic."""
+    return t0_ns + (k * 1_000_000_000) // fs_hz
+
+
+def markdown_table() -> str:
+    """The contract as a Markdown table (used in the README; a test keeps them in sync)."""
+    rows = [
+        "| topic | type | rate | frame | QoS | fields and units |",
+        "|---|---|---|---|---|---|",
+    ]
+    for t in TOPICS:
+        rate = f"{t.rate_hz:g} Hz" if t.rate_hz else "event"
+        qos = f"{t.qos.reliability}, {t.qos.durability}, depth {t.qos.depth}"
+        rows.append(
+            f"| `{t.name}` | `{t.msg_type}` | {rate} | `{t.frame_id}` | {qos} | {t.fields} |"
+        )
+    rows.append(
+        f"| `{ROAD_STOP_SERVICE}` | `std_srvs/srv/Trigger` (service) | - | - | - | "
+        "stop request: the road tapers out from where it is |"
+    )
+    return "\n".join(rows)

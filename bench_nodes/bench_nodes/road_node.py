@@ -1,0 +1,256 @@
+"""ROS 2 road node: plays an ISO 8608 road on the servo actuator's setpoint topic.
+
+Wiring only; the road, pre-flight, playback and guard logic live in pure modules.
+
+- publishes ``contract.ACTUATOR_SETPOINT`` at fs, paced by the sample clock with catch-up,
+  stamps ``t0 + k / fs``;
+- publishes its state on ``contract.STATUS`` at 10 Hz;
+- ``contract.ESTOP`` (true) and SIGINT/SIGTERM taper out (e-stop ramp / stop ramp);
+- the ``contract.ROAD_STOP_SERVICE`` Trigger service tapers out over the stop ramp.
+
+Exit code: 0 completed, 3 stopped, 4 tripped (e-stop or envelope guard), 2 bad parameters or a
+road that fails pre-flight.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+import threading
+import time
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.duration import Duration
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool
+from std_srvs.srv import Trigger
+
+from bench_nodes import contract
+from bench_nodes.envelope import EnvelopeGuard, load_envelope, require
+from bench_nodes.errors import VbenchError
+from bench_nodes.playback import Player, Sample
+from bench_nodes.road import generate, make_spec
+
+EXIT_COMPLETED, EXIT_BAD_INPUT, EXIT_STOPPED, EXIT_TRIPPED = 0, 2, 3, 4
+
+
+class RoadNode(Node):
+    """Publishes road setpoints; see the module docstring."""
+
+    def __init__(self) -> None:
+        super().__init__("vbench_road")
+        p = self.declare_parameters(
+            "",
+            [
+                ("road_class", "D"),
+                ("gd_n0_m3", 0.0),
+                ("waviness", 2.0),
+                ("speed_kmh", 10.0),
+                ("duration_s", 200.0),
+                ("seed", 1),
+                ("method", "spectral"),
+                ("fs_hz", contract.SAMPLE_RATE_HZ),
+                ("highpass_hz", 0.1),
+                ("ramp_in_s", 2.0),
+                ("ramp_out_s", 2.0),
+                ("stop_ramp_s", 2.0),
+                ("estop_ramp_s", 0.5),
+                ("envelope_file", ""),
+                ("rate", 1.0),
+                ("min_subscribers", 1),
+                ("subscriber_timeout_s", 30.0),
+            ],
+        )
+        v = {param.name: param.value for param in p}
+        spec = make_spec(
+            road_class=v["road_class"] or None,
+            gd_n0_m3=v["gd_n0_m3"] or None,
+            speed_kmh=v["speed_kmh"],
+            duration_s=v["duration_s"],
+            waviness=v["waviness"],
+            method=v["method"],
+            highpass_hz=v["highpass_hz"] or None,
+        )
+        self.fs = int(v["fs_hz"])
+        self.rate = float(v["rate"])
+        if not self.rate > 0.0:
+            raise VbenchError(f"rate must be > 0, got {self.rate!r}")
+        self.min_subscribers = int(v["min_subscribers"])
+        self.subscriber_timeout_s = float(v["subscriber_timeout_s"])
+        env = load_envelope(v["envelope_file"] or None)
+        profile = generate(spec, self.fs, int(v["seed"]))
+        self.preflight = require(profile, env, v["ramp_in_s"], v["ramp_out_s"])
+        self.player = Player(
+            profile, v["ramp_in_s"], v["ramp_out_s"], v["stop_ramp_s"], v["estop_ramp_s"]
+        )
+        self.guard = EnvelopeGuard(env, self.fs)
+        self.tripped: str | None = None
+        self.t0_ns = 0
+        self.sent = 0
+        self.guard_acted = 0
+        self._lock = threading.Lock()
+
+        self.pub = self.create_publisher(
+            JointState,
+            contract.ACTUATOR_SETPOINT.name,
+            contract.qos_profile(contract.ACTUATOR_SETPOINT.qos),
+        )
+        self.status_pub = self.create_publisher(
+            DiagnosticArray, contract.STATUS.name, contract.qos_profile(contract.STATUS.qos)
+        )
+        self.create_subscription(
+            Bool, contract.ESTOP.name, self._on_estop, contract.qos_profile(contract.ESTOP.qos)
+        )
+        self.create_service(Trigger, contract.ROAD_STOP_SERVICE, self._on_stop)
+        self.create_timer(1.0 / contract.STATUS.rate_hz, self.publish_status)
+        self.get_logger().info(
+            f"{spec.label()}, seed {v['seed']}, {spec.method}: {self.player.total} samples "
+            f"({self.player.m_in} ramp-in, {profile.n_samples} run, {self.player.m_out} ramp-out); "
+            f"peak stroke {self.preflight.peak_stroke_m * 1e3:.1f} mm"
+        )
+
+    def _on_estop(self, msg: Bool) -> None:
+        if msg.data:
+            self.trip("e-stop")
+
+    def _on_stop(self, _req: Trigger.Request, resp: Trigger.Response) -> Trigger.Response:
+        with self._lock:
+            self.player.request_stop("stop requested")
+        resp.success, resp.message = True, f"tapering out from sample {self.player.k}"
+        return resp
+
+    def trip(self, reason: str) -> None:
+        """Latch a trip and taper out over the e-stop ramp."""
+        with self._lock:
+            if self.tripped is None:
+                self.tripped = reason
+                self.get_logger().error(f"trip: {reason}; tapering out")
+            self.player.request_stop(reason, emergency=True)
+
+    def wait_for_subscribers(self) -> bool:
+        """Block until ``min_subscribers`` match the setpoint topic (or the timeout)."""
+        deadline = time.monotonic() + self.subscriber_timeout_s
+        while self.pub.get_subscription_count() < self.min_subscribers:
+            if time.monotonic() > deadline:
+                return False
+            time.sleep(0.01)
+        return True
+
+    def _publish(self, s: Sample) -> None:
+        w, wd, acted = self.guard.apply(s.w_m, s.w_dot_mps)
+        if acted:
+            self.guard_acted += 1
+            if self.tripped is None:
+                self.trip(f"envelope guard at sample {s.k} (w={s.w_m:.4f} m)")
+        msg = JointState()
+        stamp = contract.stamp_ns(self.t0_ns, s.k, self.fs)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
+        msg.header.frame_id = contract.ACTUATOR_SETPOINT.frame_id
+        msg.name = [contract.ACTUATOR_JOINT]
+        msg.position = [w]
+        msg.velocity = [wd]
+        self.pub.publish(msg)
+        self.sent += 1
+
+    def play(self) -> None:
+        """Publish every sample, paced by the sample clock (scaled by ``rate``) with catch-up."""
+        self.t0_ns = self.get_clock().now().nanoseconds
+        start = time.monotonic_ns()
+        ns_per_sample = 1e9 / (self.fs * self.rate)
+        k = 0
+        while True:
+            due = int((time.monotonic_ns() - start) / ns_per_sample) + 1
+            while k < due:
+                with self._lock:
+                    s = self.player.next()
+                if s is None:
+                    return
+                self._publish(s)
+                k += 1
+            next_due = start + k * ns_per_sample
+            time.sleep(max(0.0, (next_due - time.monotonic_ns()) * 1e-9))
+
+    def publish_status(self) -> None:
+        """Publish the node's state as one DiagnosticStatus."""
+        st = DiagnosticStatus()
+        st.name = self.get_name()
+        st.hardware_id = "servo_actuator"
+        state = self.player.state
+        if self.tripped:
+            st.level, st.message = DiagnosticStatus.ERROR, f"tripped: {self.tripped}"
+        else:
+            st.level, st.message = DiagnosticStatus.OK, state
+        pairs = {
+            "state": state,
+            "sample": str(self.player.k),
+            "total_samples": str(self.player.total),
+            "sent": str(self.sent),
+            "guard_acted": str(self.guard_acted),
+            "stop_reason": self.player.stop_reason or "",
+        }
+        st.values = [KeyValue(key=k, value=v) for k, v in pairs.items()]
+        arr = DiagnosticArray()
+        arr.header.stamp = self.get_clock().now().to_msg()
+        arr.status = [st]
+        self.status_pub.publish(arr)
+
+    def outcome(self) -> int:
+        """Exit code for how the run ended."""
+        if self.tripped:
+            return EXIT_TRIPPED
+        return EXIT_STOPPED if self.player.stop_reason else EXIT_COMPLETED
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: ``vbench-road-node --ros-args --params-file ros_ws/params/road_node.yaml``."""
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    node: RoadNode | None = None
+    executor: SingleThreadedExecutor | None = None
+    spinner: threading.Thread | None = None
+    try:
+        try:
+            node = RoadNode()
+        except VbenchError as exc:
+            print(f"vbench_road: {exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        n = node
+
+        def on_signal(signum: int, _frame: object) -> None:
+            with n._lock:
+                n.player.request_stop(f"signal {signal.Signals(signum).name}")
+
+        signal.signal(signal.SIGINT, on_signal)
+        signal.signal(signal.SIGTERM, on_signal)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        spinner = threading.Thread(target=executor.spin, daemon=True)
+        spinner.start()
+        if not node.wait_for_subscribers():
+            print(
+                f"vbench_road: no subscriber on {contract.ACTUATOR_SETPOINT.name} within "
+                f"{node.subscriber_timeout_s:g} s",
+                file=sys.stderr,
+            )
+            return EXIT_BAD_INPUT
+        node.play()
+        node.publish_status()
+        node.pub.wait_for_all_acked(Duration(seconds=10))
+        node.get_logger().info(f"done: {node.sent} samples sent, outcome {node.outcome()}")
+        return node.outcome()
+    finally:
+        if executor is not None:
+            executor.shutdown(timeout_sec=2.0)
+        if spinner is not None:
+            spinner.join(timeout=2.0)
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

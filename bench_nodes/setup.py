@@ -1,0 +1,30 @@
+"""ament_python package definition of bench_nodes (colcon build in ros_ws/)."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "bench_nodes"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    package_data={PACKAGE: ["config/*.yaml"]},
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", glob(f"{PACKAGE}/config/*.yaml")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=False,
+    maintainer="vbench developers",
+    maintainer_email="vbench@example.org",
+    description="vbench bench side: road signal, safety, recording, CLI orchestration",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "road_node = bench_nodes.road_node:main",
+        ],
+    },
+)

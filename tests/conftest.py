@@ -1,0 +1,82 @@
+"""Shared fixtures: isolated ROS environments and processes that are always ended."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import random
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+BIN = Path(sys.executable).parent
+
+
+def vbench_exe() -> str:
+    """Path of the installed ``vbench`` console script."""
+    exe = BIN / "vbench"
+    return str(exe) if exe.exists() else shutil.which("vbench") or "vbench"
+
+
+@pytest.fixture
+def ros_env() -> dict[str, str]:
+    """Environment for ROS processes: a domain of this test's own, discovery on localhost."""
+    env = dict(os.environ)
+    env["ROS_DOMAIN_ID"] = str(random.Random(os.getpid() + time.time_ns()).randint(1, 100))
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env["PYTHONUNBUFFERED"] = "1"
+    return env
+
+
+class Processes:
+    """Starts processes in their own session and ends every one of them at teardown."""
+
+    def __init__(self) -> None:
+        self.procs: list[subprocess.Popen[str]] = []
+
+    def start(self, args: list[str], env: dict[str, str], **kw: object) -> subprocess.Popen[str]:
+        """Start ``args``; stdout/stderr are captured as text."""
+        p = subprocess.Popen(
+            args,
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            start_new_session=True,
+            cwd=REPO,
+            **kw,  # type: ignore[arg-type]
+        )
+        self.procs.append(p)
+        return p
+
+    def end_all(self) -> None:
+        """SIGTERM every process group still alive, then SIGKILL what remains."""
+        for p in self.procs:
+            if p.poll() is None:
+                with contextlib.suppress(ProcessLookupError):
+                    os.killpg(p.pid, signal.SIGTERM)
+        deadline = time.monotonic() + 5.0
+        for p in self.procs:
+            try:
+                p.wait(timeout=max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                with contextlib.suppress(ProcessLookupError):
+                    os.killpg(p.pid, signal.SIGKILL)
+                p.wait(timeout=5)
+
+
+@pytest.fixture
+def procs() -> Iterator[Processes]:
+    """Processes started by a test; all of them are ended when it finishes, pass or fail."""
+    p = Processes()
+    try:
+        yield p
+    finally:
+        p.end_all()

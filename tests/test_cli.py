@@ -1,0 +1,215 @@
+"""The ``vbench road`` commands as a user runs them: output, files, and bad input."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from analysis.road_spectrum import band_sigma
+from bench_nodes.playback import played
+from bench_nodes.road import generate, make_spec
+from tests.conftest import vbench_exe
+
+
+def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [vbench_exe(), *args], capture_output=True, text=True, cwd=cwd, timeout=120
+    )
+
+
+def test_road_check_json_has_the_documented_keys() -> None:
+    r = run(
+        "road",
+        "check",
+        "--class",
+        "D",
+        "--speed-kmh",
+        "10",
+        "--duration-s",
+        "200",
+        "--seed",
+        "1",
+        "--highpass-hz",
+        "0.1",
+        "--json",
+    )
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    for key in (
+        "sigma_band_m",
+        "sigma_iso_m",
+        "fitted_gd_n0_m3",
+        "fitted_w",
+        "fitted_class",
+        "peak_stroke_m",
+        "peak_velocity_mps",
+        "preflight_ok",
+    ):
+        assert key in d
+    assert d["sigma_iso_m"] == pytest.approx(0.03045, abs=5e-6)
+    assert d["sigma_band_m"] == pytest.approx(d["sigma_iso_m"], rel=0.02)
+    assert d["fitted_class"] == "D" and abs(d["fitted_w"] - 2) < 0.1
+    assert d["preflight_ok"] is True
+    # the peak is that of the played (high-passed, ramped) profile
+    spec = make_spec(road_class="D", speed_kmh=10, duration_s=200, highpass_hz=0.1)
+    w, wd, _ = played(generate(spec, 1000, 1), 2.0, 2.0)
+    assert d["peak_stroke_m"] == pytest.approx(np.max(np.abs(w)), rel=1e-12)
+    assert d["peak_velocity_mps"] == pytest.approx(np.max(np.abs(wd)), rel=1e-12)
+
+
+def test_road_check_refuses_d_at_40kmh_and_names_the_fix(tmp_path: Path) -> None:
+    png = tmp_path / "psd.png"
+    r = run(
+        "road",
+        "check",
+        "--class",
+        "D",
+        "--speed-kmh",
+        "40",
+        "--duration-s",
+        "200",
+        "--plot",
+        str(png),
+    )
+    assert r.returncode == 1
+    assert "pre-flight FAIL" in r.stdout and "would fit:" in r.stdout
+    assert png.stat().st_size > 10_000 and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_road_generate_is_reproducible_and_correct(tmp_path: Path) -> None:
+    args = [
+        "road",
+        "generate",
+        "--class",
+        "D",
+        "--speed-kmh",
+        "10",
+        "--duration-s",
+        "200",
+        "--fs",
+        "1000",
+        "--seed",
+        "1",
+        "--highpass-hz",
+        "0.1",
+    ]
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    assert run(*args, "--out", str(a)).returncode == 0
+    assert run(*args, "--out", str(b)).returncode == 0
+    assert hashlib.sha256(a.read_bytes()).digest() == hashlib.sha256(b.read_bytes()).digest()
+    assert a.read_text().splitlines()[0] == "t_s,w_m,w_dot_mps"
+    data = np.loadtxt(a, delimiter=",", skiprows=1)
+    assert data.shape == (200_000, 3)
+    np.testing.assert_allclose(data[:, 0], np.arange(200_000) / 1000, atol=1e-9)
+    spec = make_spec(road_class="D", speed_kmh=10, duration_s=200, highpass_hz=0.1)
+    prof = generate(spec, 1000, 1)
+    np.testing.assert_allclose(data[:, 1], prof.w_m, rtol=1e-8, atol=1e-12)
+    # refuses to overwrite
+    r = run(*args, "--out", str(a))
+    assert r.returncode == 2 and "refusing to overwrite" in r.stderr
+    # with ramps: 2 s either side, starting and ending at rest
+    c = tmp_path / "c.csv"
+    assert run(*args, "--with-ramps", "--out", str(c)).returncode == 0
+    ramped = np.loadtxt(c, delimiter=",", skiprows=1)
+    assert ramped.shape == (204_000, 3)
+    assert ramped[0, 1] == 0.0 and ramped[-1, 1] == 0.0 and ramped[-1, 2] == 0.0
+    np.testing.assert_allclose(ramped[2000:202_000, 1], data[:, 1])
+    # a drive file that would leave the envelope is never written
+    bad = tmp_path / "bad.csv"
+    r = run(
+        "road",
+        "generate",
+        "--class",
+        "D",
+        "--speed-kmh",
+        "40",
+        "--duration-s",
+        "200",
+        "--out",
+        str(bad),
+    )
+    assert r.returncode == 2 and "pre-flight refused" in r.stderr and "would fit" in r.stderr
+    assert not bad.exists()
+    # the file's own record, read back, holds the class sigma (before the high-pass: plain)
+    plain = tmp_path / "plain.csv"
+    assert (
+        run(
+            "road",
+            "generate",
+            "--class",
+            "C",
+            "--speed-kmh",
+            "10",
+            "--duration-s",
+            "200",
+            "--out",
+            str(plain),
+        ).returncode
+        == 0
+    )
+    w_plain = np.loadtxt(plain, delimiter=",", skiprows=1)[:, 1]
+    iso = make_spec(road_class="C", speed_kmh=10, duration_s=200)
+    assert band_sigma(w_plain, 1000, iso.speed_mps) == pytest.approx(0.015225, rel=1e-3)
+
+
+BAD = [
+    (["--class", "Z", "--speed-kmh", "10", "--duration-s", "10"], "unknown ISO 8608 road class"),
+    (["--class", "D", "--speed-kmh", "0", "--duration-s", "10"], "speed must be"),
+    (["--class", "D", "--speed-kmh", "-5", "--duration-s", "10"], "speed must be"),
+    (["--class", "D", "--speed-kmh", "nan", "--duration-s", "10"], "speed must be"),
+    (["--class", "D", "--speed-kmh", "10", "--duration-s", "0"], "duration must be"),
+    (["--class", "D", "--speed-kmh", "10", "--duration-s", "-1"], "duration must be"),
+    (
+        ["--class", "D", "--speed-kmh", "40", "--duration-s", "10", "--fs", "50"],
+        "must exceed twice the band's top frequency",
+    ),
+    (["--class", "D", "--speed-kmh", "ten", "--duration-s", "10"], "invalid float value"),
+    (["--speed-kmh", "10", "--duration-s", "10"], "give a road class"),
+    (["--class", "D", "--speed-kmh", "10", "--duration-s", "10", "--seed", "-3"], "--seed"),
+    (
+        ["--class", "D", "--speed-kmh", "10", "--duration-s", "10", "--envelope", "/nope.yaml"],
+        "not found",
+    ),
+]
+
+
+@pytest.mark.parametrize(("args", "needle"), BAD)
+def test_bad_input_is_one_line_and_exit_2(args: list[str], needle: str) -> None:
+    for cmd in ("check", "generate"):
+        extra = ["--out", "/tmp/vbench-never-written.csv"] if cmd == "generate" else []
+        r = run("road", cmd, *args, *extra)
+        assert r.returncode == 2, (cmd, r.stdout, r.stderr)
+        lines = r.stderr.strip().splitlines()
+        assert len(lines) == 1 and needle in lines[0], r.stderr
+        assert "Traceback" not in r.stderr
+    assert not Path("/tmp/vbench-never-written.csv").exists()
+
+
+def test_malformed_envelope_yaml(tmp_path: Path) -> None:
+    bad = tmp_path / "env.yaml"
+    bad.write_text("stroke_m: [0.1\n")
+    r = run(
+        "road",
+        "check",
+        "--class",
+        "D",
+        "--speed-kmh",
+        "10",
+        "--duration-s",
+        "10",
+        "--envelope",
+        str(bad),
+    )
+    assert r.returncode == 2 and "YAML syntax error" in r.stderr and str(bad) in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("argv", [[], ["road"], ["road", "check"], ["road", "generate"]])
+def test_every_subcommand_has_help(argv: list[str]) -> None:
+    r = run(*argv, "--help")
+    assert r.returncode == 0 and "usage: vbench" in r.stdout

@@ -1,0 +1,100 @@
+"""Ramps, stop tapers and the envelope guard (pure logic)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from bench_nodes.envelope import EnvelopeGuard, load_envelope
+from bench_nodes.playback import Player, played, raised_cosine
+from bench_nodes.road import generate, make_spec
+
+FS = 1000
+
+
+@pytest.fixture(params=["spectral", "filtered"])
+def profile(request: pytest.FixtureRequest):
+    spec = make_spec(
+        road_class="D", speed_kmh=10, duration_s=20, method=request.param, highpass_hz=0.1
+    )
+    return generate(spec, FS, 2)
+
+
+def test_raised_cosine_ends_flat() -> None:
+    s, ds = raised_cosine(np.array([0.0, 0.5, 1.0]))
+    np.testing.assert_allclose(s, [0.0, 0.5, 1.0], atol=1e-15)
+    np.testing.assert_allclose(ds, [0.0, np.pi / 2, 0.0], atol=1e-15)
+
+
+def test_ramps_start_and_end_at_rest_and_are_continuous(profile) -> None:
+    w, wd, _ = played(profile, 2.0, 3.0)
+    m_in, m_out, n = 2000, 3000, profile.n_samples
+    assert w.size == m_in + n + m_out
+    assert w[0] == 0.0 and wd[0] == 0.0
+    assert w[-1] == 0.0 and wd[-1] == 0.0
+    # the stationary record is played unchanged
+    assert np.array_equal(w[m_in : m_in + n], profile.w_m)
+    assert np.array_equal(wd[m_in : m_in + n], profile.w_dot_mps)
+    # continuity of position and velocity: steps stay of the size of one sample's motion,
+    # and the velocity field is the derivative of the position everywhere (junctions included)
+    fd = np.diff(w) * FS
+    mid = 0.5 * (wd[1:] + wd[:-1])
+    assert np.max(np.abs(fd - mid)) < 0.01 * np.max(np.abs(wd))
+    assert np.max(np.abs(np.diff(wd))) < 0.05 * np.max(np.abs(wd))
+    # first and last samples: tiny position and velocity (raised cosine: s ~ tau^2)
+    assert abs(w[1]) < 1e-6 and abs(w[-2]) < 1e-6
+
+
+def test_player_follows_the_nominal_schedule(profile) -> None:
+    p = Player(profile, 1.0, 1.0, 2.0, 0.5)
+    w_nom, _, _ = played(profile, 1.0, 1.0)
+    states, got = [], []
+    while (s := p.next()) is not None:
+        got.append(s.w_m)
+        states.append(s.state)
+    assert np.array_equal(np.array(got), w_nom)
+    assert states[0] == "ramp_in" and states[1000] == "run" and states[-1] == "ramp_out"
+    assert p.state == "done" and p.stop_reason is None
+
+
+@pytest.mark.parametrize(("k_stop", "emergency"), [(500, True), (7000, False), (21500, True)])
+def test_stop_tapers_from_wherever_it_is(profile, k_stop: int, emergency: bool) -> None:
+    p = Player(profile, 1.0, 1.0, 2.0, 0.5)
+    out = []
+    while (s := p.next()) is not None:
+        out.append((s.w_m, s.w_dot_mps))
+        if s.k == k_stop - 1:
+            p.request_stop("test", emergency=emergency)
+    w = np.array(out)[:, 0]
+    wd = np.array(out)[:, 1]
+    assert w.size == k_stop + (500 if emergency else 2000)
+    assert w[-1] == 0.0
+    fd = np.diff(w) * FS
+    assert np.max(np.abs(fd - 0.5 * (wd[1:] + wd[:-1]))) < 0.02 * np.max(np.abs(wd)) + 1e-3
+
+
+def test_a_later_longer_stop_does_not_extend_an_estop(profile) -> None:
+    p = Player(profile, 1.0, 1.0, 2.0, 0.5)
+    for _ in range(5000):
+        p.next()
+    p.request_stop("e-stop", emergency=True)
+    p.next()
+    p.request_stop("stop")
+    n = 1
+    while p.next() is not None:
+        n += 1
+    assert n == 500
+
+
+def test_guard_never_lets_a_sample_leave_the_envelope() -> None:
+    env = load_envelope()
+    g = EnvelopeGuard(env, FS)
+    rng = np.random.default_rng(0)
+    prev = 0.0
+    for x in np.concatenate([np.linspace(0, 0.3, 50), rng.normal(0, 0.2, 500)]):
+        w, v, _ = g.apply(float(x), float(rng.normal(0, 3)))
+        assert abs(w) <= env.stroke_m and abs(v) <= env.velocity_mps
+        assert abs(w - prev) <= env.velocity_mps / FS + 1e-15
+        prev = w
+    g2 = EnvelopeGuard(env, FS)
+    assert g2.apply(0.0005, 0.1) == (0.0005, 0.1, False)

@@ -1,0 +1,160 @@
+"""The road node over real DDS, checked by a subscriber in another process (tests/ros_probe.py)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from bench_nodes.playback import Player, played
+from bench_nodes.road import generate, make_spec
+from tests.conftest import BIN, REPO, Processes
+
+pytestmark = pytest.mark.ros
+
+NODE = str(BIN / "vbench-road-node")
+PARAMS = str(REPO / "ros_ws/params/road_node.yaml")
+PROBE = [sys.executable, str(REPO / "tests/ros_probe.py")]
+
+
+def run_node(
+    procs: Processes,
+    env: dict[str, str],
+    tmp: Path,
+    expect: int,
+    probe_args: list[str],
+    **params: object,
+) -> tuple[int, str, dict[str, np.ndarray]]:
+    out = tmp / "probe.npz"
+    probe = procs.start(
+        [
+            *PROBE,
+            "--topic",
+            "/vbench/actuator/setpoint",
+            "--expect",
+            str(expect),
+            "--out",
+            str(out),
+            "--idle-timeout",
+            "3",
+            *probe_args,
+        ],
+        env,
+    )
+    args = [NODE, "--ros-args", "--params-file", PARAMS]
+    for k, v in params.items():
+        args += ["-p", f"{k}:={v}"]
+    node = procs.start(args, env)
+    _, err = node.communicate(timeout=300)
+    probe.communicate(timeout=60)
+    assert probe.returncode == 0
+    data = dict(np.load(out))
+    return node.returncode, err, data
+
+
+@pytest.mark.slow
+def test_60s_realtime_every_sample_exact(
+    procs: Processes, ros_env: dict[str, str], tmp_path: Path
+) -> None:
+    """60 s at 1 kHz in real time: exactly 60 000 run samples (plus ramps), uniform stamps,
+    and the received profile equals the generator's output for that seed."""
+    spec = make_spec(road_class="D", speed_kmh=10, duration_s=60, highpass_hz=0.1)
+    prof = generate(spec, 1000, 7)
+    w_nom, wd_nom, _ = played(prof, 1.0, 1.0)
+    rc, err, d = run_node(
+        procs,
+        ros_env,
+        tmp_path,
+        w_nom.size,
+        [],
+        duration_s=60.0,
+        seed=7,
+        ramp_in_s=1.0,
+        ramp_out_s=1.0,
+    )
+    assert rc == 0, err
+    assert int(d["received"]) == w_nom.size == 62_000
+    assert np.all(np.diff(d["stamps"]) == 1_000_000)
+    run = slice(1000, 61_000)
+    assert np.array_equal(d["pos"][run], prof.w_m)  # bit-exact through CDR
+    assert np.array_equal(d["vel"][run], prof.w_dot_mps)
+    assert np.array_equal(d["pos"], w_nom)
+    assert np.array_equal(d["vel"], wd_nom)
+
+
+def _stop_index(received: np.ndarray, nominal: np.ndarray) -> int:
+    diff = np.nonzero(received != nominal[: received.size])[0]
+    assert diff.size, "the run was never stopped"
+    return int(diff[0])
+
+
+@pytest.mark.parametrize(
+    ("probe_flag", "expected_rc", "emergency"),
+    [("--estop-after", 4, True), ("--stop-after", 3, False)],
+)
+def test_stop_and_estop_taper_from_where_they_are(
+    procs: Processes,
+    ros_env: dict[str, str],
+    tmp_path: Path,
+    probe_flag: str,
+    expected_rc: int,
+    emergency: bool,
+) -> None:
+    """An e-stop (topic) or a stop request (service) mid-run tapers out smoothly from the
+    current sample, exactly as the offline Player does, and ends at rest at 0."""
+    spec = make_spec(road_class="D", speed_kmh=10, duration_s=8, highpass_hz=0.1)
+    prof = generate(spec, 1000, 3)
+    w_nom, _, _ = played(prof, 1.0, 1.0)
+    rc, err, d = run_node(
+        procs,
+        ros_env,
+        tmp_path,
+        w_nom.size,
+        [probe_flag, "3000"],
+        duration_s=8.0,
+        seed=3,
+        ramp_in_s=1.0,
+        ramp_out_s=1.0,
+        stop_ramp_s=2.0,
+        estop_ramp_s=0.5,
+    )
+    assert rc == expected_rc, err
+    pos, vel = d["pos"], d["vel"]
+    k_stop = _stop_index(pos, w_nom)
+    assert 3000 <= k_stop < 3000 + 500  # reacted within 0.5 s of the request being sent
+    # Replay the same stop offline: the taper must match sample for sample.
+    player = Player(prof, 1.0, 1.0, 2.0, 0.5)
+    ref = []
+    while (s := player.next()) is not None:
+        ref.append((s.w_m, s.w_dot_mps))
+        if s.k == k_stop - 1:
+            player.request_stop("test", emergency=emergency)
+    ref_arr = np.array(ref)
+    assert pos.size == ref_arr.shape[0] == k_stop + (500 if emergency else 2000)
+    np.testing.assert_allclose(pos, ref_arr[:, 0], atol=1e-15)
+    np.testing.assert_allclose(vel, ref_arr[:, 1], atol=1e-15)
+    assert pos[-1] == 0.0
+    assert np.max(np.abs(np.diff(pos))) < 1.0 / 1000  # never a step: below 1 m/s per sample
+    assert np.all(np.diff(d["stamps"]) == 1_000_000)
+
+
+def test_node_refuses_bad_parameters_and_infeasible_roads(
+    procs: Processes, ros_env: dict[str, str]
+) -> None:
+    """Bad parameters and a road that fails pre-flight: one line, exit 2, nothing published."""
+    for params, needle in (
+        (["road_class:=Z"], "unknown ISO 8608 road class"),
+        (["speed_kmh:=40.0", "highpass_hz:=0.0"], "pre-flight refused"),
+        (["envelope_file:=/nonexistent.yaml"], "not found"),
+    ):
+        args = [NODE, "--ros-args", "--params-file", PARAMS]
+        for p in params:
+            args += ["-p", p]
+        p = procs.start(args, ros_env)
+        out, err = p.communicate(timeout=60)
+        assert p.returncode == 2, err
+        lines = [ln for ln in err.splitlines() if ln.strip()]
+        assert len(lines) == 1 and needle in lines[0], err
+        assert "Traceback" not in err + out
