@@ -92,7 +92,7 @@ def test_envelope_errors_name_file_and_key(tmp_path: Path) -> None:
         load_envelope(_write(tmp_path, base.replace("stroke_m: 0.100", "stroke_m: 5")))
     with pytest.raises(ConfigError, match="unknown key 'strok_m'"):
         load_envelope(_write(tmp_path, base + "strok_m: 0.1\n"))
-    with pytest.raises(ConfigError, match="must be a number"):
+    with pytest.raises(ConfigError, match="must be a finite number"):
         load_envelope(_write(tmp_path, base.replace("stroke_m: 0.100", "stroke_m: .nan")))
     with pytest.raises(ConfigError, match="expected a mapping"):
         load_envelope(_write(tmp_path, "- 1\n- 2\n"))

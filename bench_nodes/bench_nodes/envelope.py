@@ -16,16 +16,16 @@ such content really costs, stroke, is checked directly.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from bench_nodes.errors import ConfigError, PreflightError
 from bench_nodes.playback import played
 from bench_nodes.road import ISO_CLASSES, RoadProfile, RoadSpec, generate
+from bench_nodes.yamlconfig import read_yaml, validate
 
 G_MPS2 = 9.80665
 DEFAULT_ENVELOPE = Path(__file__).with_name("config") / "envelope.yaml"
@@ -76,41 +76,13 @@ def load_envelope(path: str | Path | None = None) -> Envelope:
         ConfigError: naming the file and the key, for a missing, unreadable or bad file.
     """
     p = Path(path) if path is not None else DEFAULT_ENVELOPE
-    try:
-        data = yaml.safe_load(p.read_text())
-    except FileNotFoundError:
-        raise ConfigError(f"envelope file '{p}' not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"cannot read envelope file '{p}': {exc}") from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark is not None else ""
-        raise ConfigError(f"envelope file '{p}': YAML syntax error{where}") from None
+    data, _ = read_yaml(p, "envelope")
     return envelope_from_dict(data, str(p))
 
 
 def envelope_from_dict(data: Any, source: str = "<envelope>") -> Envelope:
     """Validate a mapping as an :class:`Envelope`; errors name ``source`` and the key."""
-    if not isinstance(data, dict):
-        raise ConfigError(f"envelope file '{source}': expected a mapping of limits")
-    names = [f.name for f in fields(Envelope)]
-    unknown = sorted(set(data) - set(names))
-    if unknown:
-        raise ConfigError(f"envelope file '{source}': unknown key '{unknown[0]}'")
-    values: dict[str, float] = {}
-    for name in names:
-        if name not in data:
-            raise ConfigError(f"envelope file '{source}': missing key '{name}'")
-        v = data[name]
-        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-            raise ConfigError(f"envelope file '{source}': key '{name}' must be a number")
-        lo, hi = _RANGES[name]
-        if not lo <= v <= hi:
-            raise ConfigError(
-                f"envelope file '{source}': key '{name}' = {v:g} is outside {lo:g}..{hi:g}"
-            )
-        values[name] = float(v)
-    env = Envelope(**values)
+    env = Envelope(**validate(data, dict(_RANGES), source, "envelope"))
     if env.band_lo_hz >= env.band_hi_hz:
         raise ConfigError(f"envelope file '{source}': band_lo_hz must be below band_hi_hz")
     return env

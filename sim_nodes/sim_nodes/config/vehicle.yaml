@@ -1,0 +1,10 @@
+# Quarter car of the sprayer on the test bench. Units are in the keys.
+# Table 1: sprung mass of a single wheel 2400 kg, unsprung mass 300 kg.
+# Section 2.6.1: the simulated tyre's stiffness and damping, printed as "6x10^5 N/mm and 5700".
+# Read as 6e5 N/m and 5700 N s/m: 6e5 N/mm would deflect only 0.04 mm under the 26.5 kN static
+# load and put the wheel-hop mode at 225 Hz; 6e5 N/m gives 44 mm and 7.1 Hz, a real tyre.
+sprung_mass_kg: 2400.0
+unsprung_mass_kg: 300.0
+tyre_stiffness_n_per_m: 6.0e+5
+tyre_damping_n_s_per_m: 5700.0
+gravity_mps2: 9.80665
