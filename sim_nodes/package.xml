@@ -12,6 +12,8 @@
   <exec_depend>bench_nodes</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-numba</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
 
   <export>
     <build_type>ament_python</build_type>

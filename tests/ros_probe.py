@@ -1,10 +1,12 @@
-"""A subscriber in its own process for ROS tests: records a JointState topic to an .npz.
+"""A subscriber in its own process for ROS tests: records contract topics to an .npz.
 
-Usage: python tests/ros_probe.py --topic /vbench/actuator/setpoint --expect N --out f.npz
-       [--estop-after K] [--stop-after K] [--idle-timeout S]
-Records header stamps (ns), position[0] and velocity[0]; exits when N messages arrived or the
-topic was idle for the timeout after the first message. It is deliberately not vbench code:
-it uses plain rclpy so that it checks the node from outside.
+Usage: python tests/ros_probe.py --topic /vbench/actuator/setpoint:joint [--topic NAME:imu ...]
+       --expect N --out f.npz [--estop-after K] [--stop-after K] [--idle-timeout S]
+For each topic i it saves ``t{i}_stamps`` (ns) and, for JointState, ``t{i}_pos``, ``t{i}_vel``,
+``t{i}_eff`` (two columns, NaN where absent); for Imu, ``t{i}_acc`` (x, y, z) and ``t{i}_cov0``.
+It exits when every topic has N messages, or all were idle for the timeout after a first one.
+It is deliberately not vbench code: plain rclpy, so it checks the nodes from outside. The
+e-stop and stop actions are triggered by the count on the first topic.
 """
 
 from __future__ import annotations
@@ -16,14 +18,39 @@ import numpy as np
 import rclpy
 from rclpy.experimental import EventsExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
 
+class Track:
+    def __init__(self, kind: str, cap: int) -> None:
+        self.kind = kind
+        self.n = 0
+        self.stamps = np.zeros(cap, dtype=np.int64)
+        self.a = np.full((cap, 3), np.nan)
+        self.b = np.full((cap, 2), np.nan)
+        self.c = np.full((cap, 2), np.nan)
+
+    def add(self, msg: JointState | Imu) -> None:
+        i = self.n
+        self.n += 1
+        if i >= self.stamps.size:
+            return
+        self.stamps[i] = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        if self.kind == "imu":
+            la = msg.linear_acceleration
+            self.a[i] = (la.x, la.y, la.z)
+            self.b[i, 0] = msg.linear_acceleration_covariance[0]
+        else:
+            self.a[i, : len(msg.position[:2])] = msg.position[:2]
+            self.b[i, : len(msg.velocity[:2])] = msg.velocity[:2]
+            self.c[i, : len(msg.effort[:2])] = msg.effort[:2]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--topic", required=True)
+    ap.add_argument("--topic", action="append", required=True)
     ap.add_argument("--expect", type=int, required=True)
     ap.add_argument("--out", required=True)
     ap.add_argument("--estop-after", type=int, default=0)
@@ -34,10 +61,6 @@ def main() -> None:
 
     rclpy.init()
     node = rclpy.create_node("vbench_test_probe")
-    stamps = np.zeros(a.expect + 100_000, dtype=np.int64)
-    pos = np.zeros_like(stamps, dtype=float)
-    vel = np.zeros_like(pos)
-    state = {"n": 0, "last": 0.0}
     qos = QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
         depth=10_000,
@@ -52,33 +75,41 @@ def main() -> None:
     )
     estop = node.create_publisher(Bool, "/vbench/estop", latched)
     stop = node.create_client(Trigger, "/vbench/road/stop")
+    tracks: list[Track] = []
+    last = {"t": 0.0}
+    for i, spec in enumerate(a.topic):
+        name, kind = spec.rsplit(":", 1)
+        tr = Track(kind, a.expect + 100_000)
+        tracks.append(tr)
 
-    def cb(msg: JointState) -> None:
-        i = state["n"]
-        if i < stamps.size:
-            stamps[i] = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-            pos[i] = msg.position[0]
-            vel[i] = msg.velocity[0]
-        state["n"] = i + 1
-        state["last"] = time.monotonic()
-        if a.estop_after and state["n"] == a.estop_after:
-            estop.publish(Bool(data=True))
-        if a.stop_after and state["n"] == a.stop_after:
-            stop.call_async(Trigger.Request())
+        def cb(msg: JointState | Imu, tr: Track = tr, first: bool = i == 0) -> None:
+            tr.add(msg)
+            last["t"] = time.monotonic()
+            if first and a.estop_after and tr.n == a.estop_after:
+                estop.publish(Bool(data=True))
+            if first and a.stop_after and tr.n == a.stop_after:
+                stop.call_async(Trigger.Request())
 
-    node.create_subscription(JointState, a.topic, cb, qos)
+        node.create_subscription(Imu if kind == "imu" else JointState, name, cb, qos)
     ex = EventsExecutor()
     ex.add_node(node)
     t_start = time.monotonic()
-    while state["n"] < a.expect:
+    while min(t.n for t in tracks) < a.expect:
         ex.spin_once(timeout_sec=0.1)
         now = time.monotonic()
-        if state["n"] == 0 and now - t_start > a.start_timeout:
+        if last["t"] == 0.0 and now - t_start > a.start_timeout:
             break
-        if state["n"] > 0 and now - state["last"] > a.idle_timeout:
+        if last["t"] > 0.0 and now - last["t"] > a.idle_timeout:
             break
-    n = min(state["n"], stamps.size)
-    np.savez(a.out, stamps=stamps[:n], pos=pos[:n], vel=vel[:n], received=state["n"])
+    out: dict[str, np.ndarray] = {}
+    for i, t in enumerate(tracks):
+        n = min(t.n, t.stamps.size)
+        out[f"t{i}_stamps"], out[f"t{i}_received"] = t.stamps[:n], np.array(t.n)
+        if t.kind == "imu":
+            out[f"t{i}_acc"], out[f"t{i}_cov0"] = t.a[:n], t.b[:n, 0]
+        else:
+            out[f"t{i}_pos"], out[f"t{i}_vel"], out[f"t{i}_eff"] = t.a[:n, :2], t.b[:n], t.c[:n]
+    np.savez(a.out, **out)
     node.destroy_node()
     rclpy.shutdown()
 

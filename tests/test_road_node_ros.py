@@ -50,7 +50,13 @@ def run_node(
     _, err = node.communicate(timeout=300)
     probe.communicate(timeout=60)
     assert probe.returncode == 0
-    data = dict(np.load(out))
+    raw = dict(np.load(out))
+    data = {
+        "received": raw["t0_received"],
+        "stamps": raw["t0_stamps"],
+        "pos": raw["t0_pos"][:, 0],
+        "vel": raw["t0_vel"][:, 0],
+    }
     return node.returncode, err, data
 
 

@@ -136,8 +136,10 @@ def test_the_papers_result_at_the_campaign_speed() -> None:
         w, wd = _road(CAMPAIGN_KMH, 1000, seed)
         m = simulate_batch(veh, cfgs, w, wd, 1000, act, (7000, 202_000))
         ratio = m.rms_accel_mps2[1] / m.rms_accel_mps2[0]
-        print(f"seed {seed}: accel ratio {ratio:.3f}, tyre ratio "
-              f"{m.rms_tire_load_n[1] / m.rms_tire_load_n[0]:.3f}")
+        print(
+            f"seed {seed}: accel ratio {ratio:.3f}, tyre ratio "
+            f"{m.rms_tire_load_n[1] / m.rms_tire_load_n[0]:.3f}"
+        )
         assert 0.68 <= ratio <= 0.78
         assert m.rms_tire_load_n[1] <= 1.05 * m.rms_tire_load_n[0]
         assert m.rms_deflection_m[2] > m.rms_deflection_m[0]
@@ -155,8 +157,10 @@ def test_levelling_holds_ride_height_against_jacking() -> None:
     no_lev = simulate(veh, type(cfg)("x", cfg.type, vals, "x", ""), w, wd, 1000, act)
     sl = slice(100_000, 202_000)
     sink_with, sink_without = np.mean(with_lev.deflection_m[sl]), np.mean(no_lev.deflection_m[sl])
-    print(f"mean deflection: with levelling {sink_with * 1e3:.1f} mm, "
-          f"without {sink_without * 1e3:.1f} mm")
+    print(
+        f"mean deflection: with levelling {sink_with * 1e3:.1f} mm, "
+        f"without {sink_without * 1e3:.1f} mm"
+    )
     assert sink_without < -0.005  # asymmetric damping pumps the strut down
     assert abs(sink_with) < 0.5 * abs(sink_without)
     assert abs(sink_with) < 0.3 / 10

@@ -86,9 +86,10 @@ ACCELEROMETER = Topic(
     SAMPLE_RATE_HZ,
     FRAME_SPRUNG_MASS,
     STREAM_QOS,
-    "linear_acceleration x,y,z [m/s^2] (z vertical, gravity removed); "
-    "orientation_covariance[0] = -1 (no orientation); "
-    "linear_acceleration_covariance[0] = -1 flags a saturated sample",
+    "linear_acceleration x,y,z [m/s^2] (z vertical, gravity removed, +/-5 g); "
+    "orientation_covariance[0] = angular_velocity_covariance[0] = -1 (not measured); "
+    "linear_acceleration_covariance diagonal = noise variance [m^2/s^4], "
+    "[0] = -1 flags a saturated sample",
 )
 DISPLACEMENT = Topic(
     "/vbench/sensors/displacement",
@@ -96,7 +97,8 @@ DISPLACEMENT = Topic(
     SAMPLE_RATE_HZ,
     FRAME_BENCH,
     STREAM_QOS,
-    'name=["suspension", "tyre"]; position [m] (pull-wire 0-0.25 m, pull-rod 0-0.10 m)',
+    'name=["suspension", "tyre"]; position [m] (pull-wire 0-0.25 m, pull-rod 0-0.10 m: '
+    "offset + extension); effort = saturation flags (1.0 = reading at its range limit)",
 )
 STATUS = Topic(
     "/vbench/status",

@@ -105,8 +105,8 @@ def pack(values: dict[str, float], vehicle: object) -> tuple[np.ndarray, np.ndar
     p[kernel.H_A2], p[kernel.H_A1], p[kernel.H_AR] = a2, a1, ar
     p[kernel.H_PS], p[kernel.H_VS], p[kernel.H_R] = ps, vs, values["polytropic_index"]
     p[kernel.H_PATM], p[kernel.H_RHO] = P_ATM_PA, values["oil_density_kg_per_m3"]
-    p[kernel.H_K4] = values["discharge_coefficient"] * az * math.sqrt(
-        2.0 / values["oil_density_kg_per_m3"]
+    p[kernel.H_K4] = (
+        values["discharge_coefficient"] * az * math.sqrt(2.0 / values["oil_density_kg_per_m3"])
     )
     p[kernel.H_G6] = g_lam
     p[kernel.H_G7] = g_lam

@@ -30,24 +30,63 @@ N_STATE = 8
 N_PARAM = 24
 
 # vehicle/actuator parameter vector
-V_MS, V_MU, V_KT, V_CT, V_G, V_ACT, V_WA, V_ZA, V_STROKE, V_FMAX, V_MP, V_IMS, V_IMU, V_IMP = range(14)
+V_MS, V_MU, V_KT, V_CT, V_G, V_ACT, V_WA, V_ZA, V_STROKE, V_FMAX, V_MP, V_IMS, V_IMU, V_IMP = range(
+    14
+)
 N_VEH = 14
 
 # linear suspension parameters
 L_K, L_C = 0, 1
 # hydro-pneumatic parameters
 (
-    H_A2, H_A1, H_AR, H_PS, H_VS, H_R, H_PATM, H_RHO, H_K4, H_G6, H_G7, H_TAU, H_CMAX, H_KSTOP,
-    H_MSG, H_ITAU, H_IG7,
+    H_A2,
+    H_A1,
+    H_AR,
+    H_PS,
+    H_VS,
+    H_R,
+    H_PATM,
+    H_RHO,
+    H_K4,
+    H_G6,
+    H_G7,
+    H_TAU,
+    H_CMAX,
+    H_KSTOP,
+    H_MSG,
+    H_ITAU,
+    H_IG7,
 ) = range(17)
 # air-spring parameters
 (
-    A_AE, A_VM, A_VA, A_PS, A_RHOS, A_N, A_PATM, A_KO, A_PEPS, A_CMAX, A_KSTOP, A_MSG,
+    A_AE,
+    A_VM,
+    A_VA,
+    A_PS,
+    A_RHOS,
+    A_N,
+    A_PATM,
+    A_KO,
+    A_PEPS,
+    A_CMAX,
+    A_KSTOP,
+    A_MSG,
 ) = range(12)
 
 # trace outputs per sample
 (
-    O_XS, O_VS, O_AS, O_XU, O_VU, O_XA, O_VA, O_FS, O_FT, O_FACT, O_LIFT, O_STOP,
+    O_XS,
+    O_VS,
+    O_AS,
+    O_XU,
+    O_VU,
+    O_XA,
+    O_VA,
+    O_FS,
+    O_FT,
+    O_FACT,
+    O_LIFT,
+    O_STOP,
 ) = range(12)
 N_OUT = 12
 
@@ -81,10 +120,7 @@ def hp_orifice_dp(p: np.ndarray, flow: float) -> float:
     k4 = p[H_K4]
     if flow >= 0.0:
         g6 = p[H_G6]
-        if g6 > 0.0:
-            s = (-k4 + math.sqrt(k4 * k4 + 4.0 * g6 * flow)) / (2.0 * g6)
-        else:
-            s = flow / k4
+        s = (-k4 + math.sqrt(k4 * k4 + 4.0 * g6 * flow)) / (2.0 * g6) if g6 > 0.0 else flow / k4
         return s * s
     s = flow / k4
     return -s * s
@@ -173,8 +209,19 @@ def actuator_accel(v: np.ndarray, r: float, xa: float, va: float, ft: float) -> 
 
 @njit(cache=True, inline="always")
 def derivs(
-    kind: int, p: np.ndarray, v: np.ndarray, xs: float, vs: float, xu: float, vu: float,
-    xa: float, va: float, z0: float, z1: float, r: float, rd: float,
+    kind: int,
+    p: np.ndarray,
+    v: np.ndarray,
+    xs: float,
+    vs: float,
+    xu: float,
+    vu: float,
+    xa: float,
+    va: float,
+    z0: float,
+    z1: float,
+    r: float,
+    rd: float,
 ) -> tuple[float, float, float, float, float, float, float, float]:
     """State derivatives at reference position r (m) and velocity rd (m/s)."""
     fs, dz0, dz1 = suspension(kind, p, xs, vs, xu, vu, z0, z1)
@@ -189,8 +236,15 @@ def derivs(
 
 @njit(cache=True, inline="always")
 def rk4_step(
-    kind: int, p: np.ndarray, v: np.ndarray, y: np.ndarray,
-    r0: float, r1: float, rd0: float, rd1: float, dt: float,
+    kind: int,
+    p: np.ndarray,
+    v: np.ndarray,
+    y: np.ndarray,
+    r0: float,
+    r1: float,
+    rd0: float,
+    rd1: float,
+    dt: float,
 ) -> None:
     """Advance ``y`` in place over one sample (classical RK4, first-order-hold reference)."""
     rm, rdm = 0.5 * (r0 + r1), 0.5 * (rd0 + rd1)
@@ -198,16 +252,49 @@ def rk4_step(
     a0, a1, a2, a3, a4, a5, a6, a7 = derivs(kind, p, v, y0, y1, y2, y3, y4, y5, y6, y7, r0, rd0)
     h = 0.5 * dt
     b0, b1, b2, b3, b4, b5, b6, b7 = derivs(
-        kind, p, v, y0 + h * a0, y1 + h * a1, y2 + h * a2, y3 + h * a3, y4 + h * a4,
-        y5 + h * a5, y6 + h * a6, y7 + h * a7, rm, rdm,
+        kind,
+        p,
+        v,
+        y0 + h * a0,
+        y1 + h * a1,
+        y2 + h * a2,
+        y3 + h * a3,
+        y4 + h * a4,
+        y5 + h * a5,
+        y6 + h * a6,
+        y7 + h * a7,
+        rm,
+        rdm,
     )
     c0, c1, c2, c3, c4, c5, c6, c7 = derivs(
-        kind, p, v, y0 + h * b0, y1 + h * b1, y2 + h * b2, y3 + h * b3, y4 + h * b4,
-        y5 + h * b5, y6 + h * b6, y7 + h * b7, rm, rdm,
+        kind,
+        p,
+        v,
+        y0 + h * b0,
+        y1 + h * b1,
+        y2 + h * b2,
+        y3 + h * b3,
+        y4 + h * b4,
+        y5 + h * b5,
+        y6 + h * b6,
+        y7 + h * b7,
+        rm,
+        rdm,
     )
     d0, d1, d2, d3, d4, d5, d6, d7 = derivs(
-        kind, p, v, y0 + dt * c0, y1 + dt * c1, y2 + dt * c2, y3 + dt * c3, y4 + dt * c4,
-        y5 + dt * c5, y6 + dt * c6, y7 + dt * c7, r1, rd1,
+        kind,
+        p,
+        v,
+        y0 + dt * c0,
+        y1 + dt * c1,
+        y2 + dt * c2,
+        y3 + dt * c3,
+        y4 + dt * c4,
+        y5 + dt * c5,
+        y6 + dt * c6,
+        y7 + dt * c7,
+        r1,
+        rd1,
     )
     s = dt / 6.0
     y[0] = y0 + s * (a0 + 2.0 * b0 + 2.0 * c0 + d0)
@@ -224,8 +311,14 @@ def rk4_step(
 
 @njit(cache=True, inline="always")
 def outputs(
-    kind: int, p: np.ndarray, v: np.ndarray, y: np.ndarray, r: float, rd: float,
-    acc_ref: float, out: np.ndarray,
+    kind: int,
+    p: np.ndarray,
+    v: np.ndarray,
+    y: np.ndarray,
+    r: float,
+    rd: float,
+    acc_ref: float,
+    out: np.ndarray,
 ) -> None:
     """Fill one row of trace outputs at the current state (see the ``O_*`` indices)."""
     fs, _, _ = suspension(kind, p, y[0], y[1], y[2], y[3], y[6], y[7])
@@ -247,8 +340,16 @@ def outputs(
 
 @njit(cache=True)
 def step_once(
-    kind: int, p: np.ndarray, v: np.ndarray, y: np.ndarray, r0: float, r1: float,
-    rd0: float, rd1: float, dt: float, out: np.ndarray,
+    kind: int,
+    p: np.ndarray,
+    v: np.ndarray,
+    y: np.ndarray,
+    r0: float,
+    r1: float,
+    rd0: float,
+    rd1: float,
+    dt: float,
+    out: np.ndarray,
 ) -> None:
     """One lockstep sample: integrate to t_k and fill ``out`` (the bench node's call)."""
     rk4_step(kind, p, v, y, r0, r1, rd0, rd1, dt)
@@ -257,7 +358,12 @@ def step_once(
 
 @njit(cache=True)
 def run_trace(
-    kind: int, p: np.ndarray, v: np.ndarray, y0: np.ndarray, w: np.ndarray, wd: np.ndarray,
+    kind: int,
+    p: np.ndarray,
+    v: np.ndarray,
+    y0: np.ndarray,
+    w: np.ndarray,
+    wd: np.ndarray,
     dt: float,
 ) -> np.ndarray:
     """Full trace (n, N_OUT) for setpoints w, wd (the previous setpoint of sample 0 is rest)."""
@@ -274,8 +380,16 @@ def run_trace(
 
 @njit(cache=True)
 def metrics_one(
-    kind: int, p: np.ndarray, v: np.ndarray, y0: np.ndarray, w: np.ndarray, wd: np.ndarray,
-    dt: float, k0: int, k1: int, res: np.ndarray,
+    kind: int,
+    p: np.ndarray,
+    v: np.ndarray,
+    y0: np.ndarray,
+    w: np.ndarray,
+    wd: np.ndarray,
+    dt: float,
+    k0: int,
+    k1: int,
+    res: np.ndarray,
 ) -> None:
     """Run one configuration and accumulate window sums into ``res`` (see run_metrics)."""
     y = y0.copy()
@@ -306,8 +420,15 @@ def metrics_one(
 
 @njit(cache=True, parallel=True)
 def run_metrics(
-    kinds: np.ndarray, ps: np.ndarray, v: np.ndarray, y0s: np.ndarray, w: np.ndarray,
-    wd: np.ndarray, dt: float, k0: int, k1: int,
+    kinds: np.ndarray,
+    ps: np.ndarray,
+    v: np.ndarray,
+    y0s: np.ndarray,
+    w: np.ndarray,
+    wd: np.ndarray,
+    dt: float,
+    k0: int,
+    k1: int,
 ) -> np.ndarray:
     """Batch over configurations: per config, over samples [k0, k1), the sums needed for
     mean-removed RMS and peaks. Columns: n, sum/sumsq of a_s, deflection (x_s - x_u), F_t,

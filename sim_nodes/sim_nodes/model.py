@@ -80,8 +80,9 @@ def simulate(
     if sensors is not None:
         noise = NoiseStream(noise_seed).take(w.size)
         rd = read(sensors, fs_hz, a_s, xs - xu, xu - xa, noise)
-    return Response(fs_hz, w, xs, vs, a_s, xu, vu, xa, va, fsus, ft, fact, lift > 0.5,
-                    stop > 0.5, rd)
+    return Response(
+        fs_hz, w, xs, vs, a_s, xu, vu, xa, va, fsus, ft, fact, lift > 0.5, stop > 0.5, rd
+    )
 
 
 @dataclass(frozen=True)
@@ -110,9 +111,17 @@ def simulate_batch(
     ps = np.ascontiguousarray(np.stack([s[1] for s in suspensions]))
     y0s = np.ascontiguousarray(np.stack([_y0(s[2]) for s in suspensions]))
     v = pack(vehicle, actuator)
-    res = kernel.run_metrics(kinds, ps, v, y0s, np.ascontiguousarray(w_m, dtype=float),
-                             np.ascontiguousarray(w_dot_mps, dtype=float), 1.0 / fs_hz,
-                             int(window[0]), int(window[1]))
+    res = kernel.run_metrics(
+        kinds,
+        ps,
+        v,
+        y0s,
+        np.ascontiguousarray(w_m, dtype=float),
+        np.ascontiguousarray(w_dot_mps, dtype=float),
+        1.0 / fs_hz,
+        int(window[0]),
+        int(window[1]),
+    )
     n = res[:, 0]
 
     def rms(s: np.ndarray, ss: np.ndarray) -> np.ndarray:
@@ -120,8 +129,14 @@ def simulate_batch(
 
     mean_d = res[:, 3] / n
     peak = np.maximum(res[:, 8] - mean_d, mean_d - res[:, 7])
-    return BatchMetrics(rms(res[:, 1], res[:, 2]), rms(res[:, 3], res[:, 4]),
-                        rms(res[:, 5], res[:, 6]), peak, res[:, 9], res[:, 10])
+    return BatchMetrics(
+        rms(res[:, 1], res[:, 2]),
+        rms(res[:, 3], res[:, 4]),
+        rms(res[:, 5], res[:, 6]),
+        peak,
+        res[:, 9],
+        res[:, 10],
+    )
 
 
 @dataclass(frozen=True)
@@ -136,8 +151,13 @@ class Bench:
     """The bench stepped one setpoint at a time (lockstep): the bench node's model."""
 
     def __init__(
-        self, vehicle: Vehicle, suspension: SuspensionConfig, fs_hz: float,
-        actuator: Actuator, sensors: Sensors, noise_seed: int = 0,
+        self,
+        vehicle: Vehicle,
+        suspension: SuspensionConfig,
+        fs_hz: float,
+        actuator: Actuator,
+        sensors: Sensors,
+        noise_seed: int = 0,
     ) -> None:
         self.kind, self.p, z = suspension.bind(vehicle)
         self.v = pack(vehicle, actuator)
@@ -152,12 +172,26 @@ class Bench:
 
     def step(self, w_m: float, w_dot_mps: float) -> BenchSample:
         """Advance to the next sample with setpoint (w, w_dot); returns its outputs."""
-        kernel.step_once(self.kind, self.p, self.v, self.y, self.r_prev, w_m, self.rd_prev,
-                         w_dot_mps, self.dt, self.out)
+        kernel.step_once(
+            self.kind,
+            self.p,
+            self.v,
+            self.y,
+            self.r_prev,
+            w_m,
+            self.rd_prev,
+            w_dot_mps,
+            self.dt,
+            self.out,
+        )
         self.r_prev, self.rd_prev = w_m, w_dot_mps
         o = self.out
-        rd = read(self.sensors, self.fs, o[kernel.O_AS : kernel.O_AS + 1],
-                  o[kernel.O_XS : kernel.O_XS + 1] - o[kernel.O_XU : kernel.O_XU + 1],
-                  o[kernel.O_XU : kernel.O_XU + 1] - o[kernel.O_XA : kernel.O_XA + 1],
-                  self.noise.take(1))
+        rd = read(
+            self.sensors,
+            self.fs,
+            o[kernel.O_AS : kernel.O_AS + 1],
+            o[kernel.O_XS : kernel.O_XS + 1] - o[kernel.O_XU : kernel.O_XU + 1],
+            o[kernel.O_XU : kernel.O_XU + 1] - o[kernel.O_XA : kernel.O_XA + 1],
+            self.noise.take(1),
+        )
         return BenchSample(o.copy(), rd)

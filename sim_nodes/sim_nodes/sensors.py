@@ -108,7 +108,11 @@ def _adc(x: np.ndarray, lo: float, hi: float, bits: float) -> tuple[np.ndarray, 
 
 
 def read(
-    s: Sensors, fs_hz: float, accel_z: np.ndarray, defl_m: np.ndarray, tyre_m: np.ndarray,
+    s: Sensors,
+    fs_hz: float,
+    accel_z: np.ndarray,
+    defl_m: np.ndarray,
+    tyre_m: np.ndarray,
     noise: np.ndarray,
 ) -> Readings:
     """Sensor readings for true sprung acceleration (m/s^2), suspension extension

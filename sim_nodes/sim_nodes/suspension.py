@@ -65,8 +65,7 @@ def load_suspension(name_or_path: str | Path) -> SuspensionConfig:
     kind = data.get("type")
     if kind not in TYPES:
         raise ConfigError(
-            f"suspension file '{path}': key 'type' = {kind!r} is not one of "
-            f"{', '.join(TYPES)}"
+            f"suspension file '{path}': key 'type' = {kind!r} is not one of {', '.join(TYPES)}"
         )
     values = validate(data, TYPES[kind][1].SCHEMA, str(path), "suspension")
     return SuspensionConfig(path.stem, kind, values, str(path), text)

@@ -24,13 +24,14 @@ class OneLineParser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The full parser with every subcommand."""
-    from bench_nodes.cli import road
+    from bench_nodes.cli import road, simulate
 
     parser = OneLineParser(
         prog="vbench", description="vbench: quarter-car suspension test bench on ROS 2 Jazzy"
     )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
     road.register(sub)
+    simulate.register(sub)
     return parser
 
 

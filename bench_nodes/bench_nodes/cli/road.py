@@ -27,7 +27,7 @@ EXIT_PREFLIGHT_FAILED = 1
 def add_road_args(p: argparse.ArgumentParser, *, fs: bool = True) -> None:
     """Arguments that define a road (shared by every command that plays one)."""
     g = p.add_argument_group("road")
-    g.add_argument("--class", dest="road_class", metavar="A-H", help="ISO 8608 road class")
+    g.add_argument("--class", "--road", dest="road_class", metavar="A-H", help="ISO 8608 class")
     g.add_argument("--gd-n0", type=float, metavar="M3", help="custom Gd(n0) in m^3 (not --class)")
     g.add_argument("--waviness", type=float, default=2.0, help="ISO exponent w (default 2)")
     g.add_argument("--speed-kmh", type=float, required=True, help="vehicle speed (km/h)")

@@ -1,0 +1,215 @@
+"""ROS 2 simulated-bench node: stands in for the hardware on the same topic contract.
+
+Wiring only; the physics is :class:`sim_nodes.model.Bench` (the kernel ``simulate`` uses).
+
+- subscribes to ``contract.ACTUATOR_SETPOINT``;
+- publishes ``ACTUATOR_FEEDBACK`` (platen position, velocity, force), ``ACCELEROMETER`` and
+  ``DISPLACEMENT`` (pull-wire, pull-rod), and its state on ``STATUS``.
+
+Modes (parameter ``mode``):
+
+- ``lockstep``: each setpoint advances the model by one sample; the outputs carry the
+  setpoint's stamp. Deterministic, as fast as the road is fed.
+- ``free_running``: the node runs on its own sample clock at ``fs_hz`` (paced, with catch-up)
+  and holds the last setpoint, as hardware does; outputs carry its own ``t0 + k / fs`` stamps.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+import threading
+import time
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+from sensor_msgs.msg import Imu, JointState
+
+from bench_nodes import contract
+from bench_nodes.errors import VbenchError
+from sim_nodes import kernel
+from sim_nodes.model import Bench, BenchSample
+from sim_nodes.sensors import load_sensors
+from sim_nodes.suspension import load_suspension
+from sim_nodes.vehicle import load_actuator, load_vehicle
+
+MODES = ("lockstep", "free_running")
+
+
+class BenchNode(Node):
+    """The simulated bench; see the module docstring."""
+
+    def __init__(self) -> None:
+        super().__init__("vbench_sim_bench")
+        p = self.declare_parameters(
+            "",
+            [
+                ("suspension", "hp_original"),
+                ("vehicle_file", ""),
+                ("actuator_file", ""),
+                ("actuator_mode", ""),
+                ("sensors_file", ""),
+                ("mode", "lockstep"),
+                ("fs_hz", contract.SAMPLE_RATE_HZ),
+                ("noise_seed", 1),
+            ],
+        )
+        v = {param.name: param.value for param in p}
+        if v["mode"] not in MODES:
+            raise VbenchError(f"parameter 'mode' = {v['mode']!r} is not one of {', '.join(MODES)}")
+        self.mode = v["mode"]
+        self.fs = int(v["fs_hz"])
+        if self.fs <= 0:
+            raise VbenchError(f"parameter 'fs_hz' must be > 0, got {self.fs}")
+        vehicle = load_vehicle(v["vehicle_file"] or None)
+        actuator = load_actuator(v["actuator_file"] or None, v["actuator_mode"] or None)
+        self.suspension = load_suspension(v["suspension"])
+        self.bench = Bench(
+            vehicle,
+            self.suspension,
+            self.fs,
+            actuator,
+            load_sensors(v["sensors_file"] or None),
+            int(v["noise_seed"]),
+        )
+        self.accel_var = (self.bench.sensors.accel_noise_density_mps2_per_rthz**2) * self.fs / 2
+        self.steps = 0
+        self.last_setpoint = (0.0, 0.0)
+        self._lock = threading.Lock()
+
+        def pub(topic: contract.Topic, cls: type) -> object:
+            return self.create_publisher(cls, topic.name, contract.qos_profile(topic.qos))
+
+        self.feedback_pub = pub(contract.ACTUATOR_FEEDBACK, JointState)
+        self.accel_pub = pub(contract.ACCELEROMETER, Imu)
+        self.disp_pub = pub(contract.DISPLACEMENT, JointState)
+        self.status_pub = pub(contract.STATUS, DiagnosticArray)
+        self.create_subscription(
+            JointState,
+            contract.ACTUATOR_SETPOINT.name,
+            self._on_setpoint,
+            contract.qos_profile(contract.ACTUATOR_SETPOINT.qos),
+        )
+        self.create_timer(1.0 / contract.STATUS.rate_hz, self.publish_status)
+        self.get_logger().info(
+            f"{self.mode} bench: suspension {self.suspension.name} ({self.suspension.type}), "
+            f"actuator {actuator.mode}, {self.fs} Hz"
+        )
+
+    def _on_setpoint(self, msg: JointState) -> None:
+        w, wd = float(msg.position[0]), float(msg.velocity[0]) if msg.velocity else 0.0
+        if self.mode == "lockstep":
+            self.publish_sample(
+                self.bench.step(w, wd), msg.header.stamp.sec, msg.header.stamp.nanosec
+            )
+        else:
+            with self._lock:
+                self.last_setpoint = (w, wd)
+
+    def publish_sample(self, s: BenchSample, sec: int, nanosec: int) -> None:
+        """Publish one sample's feedback, accelerometer and displacement messages."""
+        o, rd = s.out, s.readings
+        fb = JointState()
+        fb.header.stamp.sec, fb.header.stamp.nanosec = sec, nanosec
+        fb.header.frame_id = contract.ACTUATOR_FEEDBACK.frame_id
+        fb.name = [contract.ACTUATOR_JOINT]
+        fb.position = [float(o[kernel.O_XA])]
+        fb.velocity = [float(o[kernel.O_VA])]
+        fb.effort = [float(o[kernel.O_FACT])]
+        imu = Imu()
+        imu.header = fb.header
+        imu.header.frame_id = contract.ACCELEROMETER.frame_id
+        a = rd.accel_mps2[0]
+        imu.linear_acceleration.x, imu.linear_acceleration.y = float(a[0]), float(a[1])
+        imu.linear_acceleration.z = float(a[2])
+        imu.orientation_covariance[0] = -1.0
+        imu.angular_velocity_covariance[0] = -1.0
+        cov = -1.0 if rd.accel_saturated[0] else self.accel_var
+        imu.linear_acceleration_covariance[0] = cov
+        imu.linear_acceleration_covariance[4] = self.accel_var
+        imu.linear_acceleration_covariance[8] = self.accel_var
+        disp = JointState()
+        disp.header.stamp = fb.header.stamp
+        disp.header.frame_id = contract.DISPLACEMENT.frame_id
+        disp.name = [contract.SUSPENSION_JOINT, contract.TYRE_JOINT]
+        disp.position = [float(rd.wire_m[0]), float(rd.rod_m[0])]
+        disp.effort = [float(rd.wire_saturated[0]), float(rd.rod_saturated[0])]
+        self.feedback_pub.publish(fb)
+        self.accel_pub.publish(imu)
+        self.disp_pub.publish(disp)
+        self.steps += 1
+
+    def free_run(self, stop: threading.Event) -> None:
+        """Own sample clock with catch-up; holds the last setpoint between arrivals."""
+        t0_ns = self.get_clock().now().nanoseconds
+        start = time.monotonic_ns()
+        period = 1e9 / self.fs
+        k = 0
+        while not stop.is_set():
+            due = int((time.monotonic_ns() - start) / period) + 1
+            while k < due:
+                with self._lock:
+                    w, wd = self.last_setpoint
+                stamp = contract.stamp_ns(t0_ns, k, self.fs)
+                self.publish_sample(self.bench.step(w, wd), *divmod(stamp, 1_000_000_000))
+                k += 1
+            time.sleep(max(0.0, (start + k * period - time.monotonic_ns()) * 1e-9))
+
+    def publish_status(self) -> None:
+        """Publish the node's state as one DiagnosticStatus."""
+        st = DiagnosticStatus(
+            level=DiagnosticStatus.OK,
+            name=self.get_name(),
+            message=f"{self.mode}: {self.steps} samples",
+            hardware_id="simulated_bench",
+        )
+        st.values = [
+            KeyValue(key="mode", value=self.mode),
+            KeyValue(key="samples", value=str(self.steps)),
+            KeyValue(key="suspension", value=self.suspension.name),
+        ]
+        arr = DiagnosticArray(status=[st])
+        arr.header.stamp = self.get_clock().now().to_msg()
+        self.status_pub.publish(arr)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: ``vbench-sim-bench --ros-args --params-file ros_ws/params/sim_bench.yaml``.
+
+    SIGINT and SIGTERM end it cleanly (exit 0).
+    """
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    node: BenchNode | None = None
+    stop = threading.Event()
+    signal.signal(signal.SIGINT, lambda *_: stop.set())
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    try:
+        try:
+            node = BenchNode()
+        except VbenchError as exc:
+            print(f"vbench_sim_bench: {exc}", file=sys.stderr)
+            return 2
+        executor = EventsExecutor()
+        executor.add_node(node)
+        runner = None
+        if node.mode == "free_running":
+            runner = threading.Thread(target=node.free_run, args=(stop,), daemon=True)
+            runner.start()
+        while not stop.is_set():
+            executor.spin_once(timeout_sec=0.1)
+        if runner is not None:
+            runner.join(timeout=2.0)
+        return 0
+    finally:
+        stop.set()
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
