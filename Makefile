@@ -14,8 +14,12 @@ $(STAMP): requirements.lock requirements-test.lock pyproject.toml
 
 demo: $(STAMP)
 	@mkdir -p out
-	$(VENV)/bin/vbench road check --class D --speed-kmh 10 --duration-s 200 --seed 1 \
-	    --highpass-hz 0.1 --plot out/road_check_D_10kmh.png
+	$(VENV)/bin/vbench road check --class D --speed-kmh 15 --duration-s 200 --seed 1 \
+	    --highpass-hz 0.1 --plot out/road_check_D_15kmh.png
+	$(PY) -m analysis.suspension_curves out/suspension_curves.png
+	@for s in air_spring hp_original hp_optimised; do \
+	    $(VENV)/bin/vbench simulate --suspension $$s --road D --speed-kmh 15 --duration-s 200 \
+	        --seed 1 --highpass-hz 0.1 || exit 1; done
 
 test: $(STAMP)
 	$(VENV)/bin/ruff check .
@@ -23,6 +27,7 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) tests/bench/bench_road.py
+	$(PY) tests/bench/bench_sim.py
 
 clean-venv:
 	rm -rf $(VENV)

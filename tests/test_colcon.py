@@ -36,6 +36,7 @@ def test_colcon_build_of_a_workspace_copy(tmp_path: Path, ros_env: dict[str, str
     node = inst / "bench_nodes/lib/bench_nodes/road_node"
     assert node.exists()
     assert (inst / "bench_nodes/share/bench_nodes/config/envelope.yaml").exists()
+    assert (inst / "sim_nodes/lib/sim_nodes/bench_node").exists()
     # run the installed node from the install tree only (not the repo's editable install)
     site = next((inst / "bench_nodes/lib").glob("python3*/site-packages"))
     sim_site = next((inst / "sim_nodes/lib").glob("python3*/site-packages"))
@@ -58,3 +59,10 @@ def test_colcon_build_of_a_workspace_copy(tmp_path: Path, ros_env: dict[str, str
         timeout=60,
     )
     assert bad.returncode == 2 and "unknown ISO 8608 road class" in bad.stderr
+    # the bench node finds its shipped suspension files in the installed package
+    bad = subprocess.run(
+        [sys.executable, str(inst / "sim_nodes/lib/sim_nodes/bench_node"), "--ros-args",
+         "-p", "suspension:=hp_imaginary"],
+        env=env, capture_output=True, text=True, cwd=tmp_path, timeout=120,
+    )  # fmt: skip
+    assert bad.returncode == 2 and "shipped: air_spring, hp_optimised" in bad.stderr, bad.stderr

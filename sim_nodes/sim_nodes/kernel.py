@@ -1,4 +1,4 @@
-"""Compiled quarter-car kernel (numba): suspension forces, actuator, tyre, RK4 stepping.
+"""Compiled quarter-car kernel (numba): suspension forces, actuator, tyre, Runge-Kutta stepping.
 
 Pure numerics, no ROS, no I/O. Every entry point here is used by the batch simulator *and*
 by the bench node, so the lockstep ROS run and :func:`sim_nodes.model.simulate` run the same
@@ -12,9 +12,10 @@ masses z0, z1 in kg of the main and auxiliary chamber).
 Suspension compression ``c = x_u - x_s`` (m) and its rate; the suspension force returned is the
 *dynamic* part (total minus the static ``m_s g``), acting up on the sprung mass.
 
-One step integrates ``[t_{k-1}, t_k]`` by classical RK4. The actuator reference is the setpoint
-interpolated linearly between samples ``k-1`` and ``k`` (first-order hold), so the state at
-``t_k`` is the bench's response to every setpoint up to and including ``k``.
+One step integrates ``[t_{k-1}, t_k]`` by the Bogacki-Shampine 3rd-order Runge-Kutta scheme
+with first-same-as-last reuse (three derivative evaluations per sample). The actuator reference
+is the setpoint interpolated linearly between samples ``k-1`` and ``k`` (first-order hold), so
+the state at ``t_k`` is the bench's response to every setpoint up to and including ``k``.
 """
 
 from __future__ import annotations
@@ -235,78 +236,58 @@ def derivs(
 
 
 @njit(cache=True, inline="always")
-def rk4_step(
+def bs3_step(
     kind: int,
     p: np.ndarray,
     v: np.ndarray,
     y: np.ndarray,
+    k: np.ndarray,
     r0: float,
     r1: float,
     rd0: float,
     rd1: float,
     dt: float,
 ) -> None:
-    """Advance ``y`` in place over one sample (classical RK4, first-order-hold reference)."""
-    rm, rdm = 0.5 * (r0 + r1), 0.5 * (rd0 + rd1)
+    """Advance ``y`` in place over one sample by the Bogacki-Shampine 3rd-order scheme.
+
+    ``k`` holds the derivative at the start of the step (first same as last: on return it holds
+    the derivative at the end, which the next step starts from and the outputs read, so a step
+    costs three evaluations). The reference is the setpoint interpolated linearly.
+    """
     y0, y1, y2, y3, y4, y5, y6, y7 = y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7]
-    a0, a1, a2, a3, a4, a5, a6, a7 = derivs(kind, p, v, y0, y1, y2, y3, y4, y5, y6, y7, r0, rd0)
+    a0, a1, a2, a3, a4, a5, a6, a7 = k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7]
     h = 0.5 * dt
     b0, b1, b2, b3, b4, b5, b6, b7 = derivs(
-        kind,
-        p,
-        v,
-        y0 + h * a0,
-        y1 + h * a1,
-        y2 + h * a2,
-        y3 + h * a3,
-        y4 + h * a4,
-        y5 + h * a5,
-        y6 + h * a6,
-        y7 + h * a7,
-        rm,
-        rdm,
-    )
+        kind, p, v, y0 + h * a0, y1 + h * a1, y2 + h * a2, y3 + h * a3, y4 + h * a4,
+        y5 + h * a5, y6 + h * a6, y7 + h * a7, r0 + 0.5 * (r1 - r0), rd0 + 0.5 * (rd1 - rd0),
+    )  # fmt: skip
+    h = 0.75 * dt
     c0, c1, c2, c3, c4, c5, c6, c7 = derivs(
-        kind,
-        p,
-        v,
-        y0 + h * b0,
-        y1 + h * b1,
-        y2 + h * b2,
-        y3 + h * b3,
-        y4 + h * b4,
-        y5 + h * b5,
-        y6 + h * b6,
-        y7 + h * b7,
-        rm,
-        rdm,
-    )
-    d0, d1, d2, d3, d4, d5, d6, d7 = derivs(
-        kind,
-        p,
-        v,
-        y0 + dt * c0,
-        y1 + dt * c1,
-        y2 + dt * c2,
-        y3 + dt * c3,
-        y4 + dt * c4,
-        y5 + dt * c5,
-        y6 + dt * c6,
-        y7 + dt * c7,
-        r1,
-        rd1,
-    )
-    s = dt / 6.0
-    y[0] = y0 + s * (a0 + 2.0 * b0 + 2.0 * c0 + d0)
-    y[1] = y1 + s * (a1 + 2.0 * b1 + 2.0 * c1 + d1)
-    y[2] = y2 + s * (a2 + 2.0 * b2 + 2.0 * c2 + d2)
-    y[3] = y3 + s * (a3 + 2.0 * b3 + 2.0 * c3 + d3)
-    y[4] = y4 + s * (a4 + 2.0 * b4 + 2.0 * c4 + d4)
-    y[5] = y5 + s * (a5 + 2.0 * b5 + 2.0 * c5 + d5)
-    y[6] = y6 + s * (a6 + 2.0 * b6 + 2.0 * c6 + d6)
-    y[7] = y7 + s * (a7 + 2.0 * b7 + 2.0 * c7 + d7)
+        kind, p, v, y0 + h * b0, y1 + h * b1, y2 + h * b2, y3 + h * b3, y4 + h * b4,
+        y5 + h * b5, y6 + h * b6, y7 + h * b7, r0 + 0.75 * (r1 - r0), rd0 + 0.75 * (rd1 - rd0),
+    )  # fmt: skip
+    q1, q2, q3 = dt * (2.0 / 9.0), dt * (1.0 / 3.0), dt * (4.0 / 9.0)
+    y[0] = y0 + q1 * a0 + q2 * b0 + q3 * c0
+    y[1] = y1 + q1 * a1 + q2 * b1 + q3 * c1
+    y[2] = y2 + q1 * a2 + q2 * b2 + q3 * c2
+    y[3] = y3 + q1 * a3 + q2 * b3 + q3 * c3
+    y[4] = y4 + q1 * a4 + q2 * b4 + q3 * c4
+    y[5] = y5 + q1 * a5 + q2 * b5 + q3 * c5
+    y[6] = y6 + q1 * a6 + q2 * b6 + q3 * c6
+    y[7] = y7 + q1 * a7 + q2 * b7 + q3 * c7
     if v[V_ACT] == 0.0:
         y[4], y[5] = r1, rd1
+    d = derivs(kind, p, v, y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], r1, rd1)
+    for i in range(N_STATE):
+        k[i] = d[i]
+
+
+@njit(cache=True, inline="always")
+def start_derivative(kind: int, p: np.ndarray, v: np.ndarray, y: np.ndarray, k: np.ndarray) -> None:
+    """The derivative at rest (setpoint 0) that the first step starts from."""
+    d = derivs(kind, p, v, y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], 0.0, 0.0)
+    for i in range(N_STATE):
+        k[i] = d[i]
 
 
 @njit(cache=True, inline="always")
@@ -315,18 +296,16 @@ def outputs(
     p: np.ndarray,
     v: np.ndarray,
     y: np.ndarray,
-    r: float,
-    rd: float,
+    k: np.ndarray,
     acc_ref: float,
     out: np.ndarray,
 ) -> None:
-    """Fill one row of trace outputs at the current state (see the ``O_*`` indices)."""
-    fs, _, _ = suspension(kind, p, y[0], y[1], y[2], y[3], y[6], y[7])
+    """Fill one row of trace outputs at the current state and its derivative ``k``."""
     ft, lift = tyre(v, y[4], y[5], y[2], y[3])
-    out[O_XS], out[O_VS], out[O_AS] = y[0], y[1], fs / v[V_MS]
+    out[O_XS], out[O_VS], out[O_AS] = y[0], y[1], k[1]
     out[O_XU], out[O_VU], out[O_XA], out[O_VA] = y[2], y[3], y[4], y[5]
-    out[O_FS], out[O_FT] = fs, ft
-    acc = acc_ref if v[V_ACT] == 0.0 else actuator_accel(v, r, y[4], y[5], ft)
+    out[O_FS], out[O_FT] = k[1] * v[V_MS], ft
+    acc = acc_ref if v[V_ACT] == 0.0 else k[5]
     out[O_FACT] = v[V_MP] * acc + ft + (v[V_MS] + v[V_MU]) * v[V_G]
     c = y[2] - y[0]
     if kind == HYDROPNEUMATIC:
@@ -344,6 +323,7 @@ def step_once(
     p: np.ndarray,
     v: np.ndarray,
     y: np.ndarray,
+    k: np.ndarray,
     r0: float,
     r1: float,
     rd0: float,
@@ -352,8 +332,8 @@ def step_once(
     out: np.ndarray,
 ) -> None:
     """One lockstep sample: integrate to t_k and fill ``out`` (the bench node's call)."""
-    rk4_step(kind, p, v, y, r0, r1, rd0, rd1, dt)
-    outputs(kind, p, v, y, r1, rd1, (rd1 - rd0) / dt, out)
+    bs3_step(kind, p, v, y, k, r0, r1, rd0, rd1, dt)
+    outputs(kind, p, v, y, k, (rd1 - rd0) / dt, out)
 
 
 @njit(cache=True)
@@ -370,11 +350,13 @@ def run_trace(
     n = w.size
     out = np.empty((n, N_OUT))
     y = y0.copy()
+    k = np.empty(N_STATE)
+    start_derivative(kind, p, v, y, k)
     r0, rd0 = 0.0, 0.0
-    for k in range(n):
-        rk4_step(kind, p, v, y, r0, w[k], rd0, wd[k], dt)
-        outputs(kind, p, v, y, w[k], wd[k], (wd[k] - rd0) / dt, out[k])
-        r0, rd0 = w[k], wd[k]
+    for i in range(n):
+        bs3_step(kind, p, v, y, k, r0, w[i], rd0, wd[i], dt)
+        outputs(kind, p, v, y, k, (wd[i] - rd0) / dt, out[i])
+        r0, rd0 = w[i], wd[i]
     return out
 
 
@@ -393,16 +375,17 @@ def metrics_one(
 ) -> None:
     """Run one configuration and accumulate window sums into ``res`` (see run_metrics)."""
     y = y0.copy()
+    k = np.empty(N_STATE)
+    start_derivative(kind, p, v, y, k)
     r0, rd0 = 0.0, 0.0
     dmin, dmax = 1e300, -1e300
     cmax = p[H_CMAX] if kind == HYDROPNEUMATIC else (p[A_CMAX] if kind == AIR_SPRING else 1e300)
-    for k in range(w.size):
-        rk4_step(kind, p, v, y, r0, w[k], rd0, wd[k], dt)
-        r0, rd0 = w[k], wd[k]
-        if k0 <= k < k1:
-            fs, _, _ = suspension(kind, p, y[0], y[1], y[2], y[3], y[6], y[7])
+    for i in range(w.size):
+        bs3_step(kind, p, v, y, k, r0, w[i], rd0, wd[i], dt)
+        r0, rd0 = w[i], wd[i]
+        if k0 <= i < k1:
             ft, lift = tyre(v, y[4], y[5], y[2], y[3])
-            a, d = fs / v[V_MS], y[0] - y[2]
+            a, d = k[1], y[0] - y[2]
             res[0] += 1.0
             res[1] += a
             res[2] += a * a

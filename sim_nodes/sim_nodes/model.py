@@ -162,6 +162,8 @@ class Bench:
         self.kind, self.p, z = suspension.bind(vehicle)
         self.v = pack(vehicle, actuator)
         self.y = _y0(z)
+        self.k = np.empty(kernel.N_STATE)
+        kernel.start_derivative(self.kind, self.p, self.v, self.y, self.k)
         self.dt = 1.0 / fs_hz
         self.fs = fs_hz
         self.sensors = sensors
@@ -177,6 +179,7 @@ class Bench:
             self.p,
             self.v,
             self.y,
+            self.k,
             self.r_prev,
             w_m,
             self.rd_prev,

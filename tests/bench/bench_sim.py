@@ -101,7 +101,7 @@ def main() -> None:
         f"{t_ivp * a.configs / t_batch:>13.1f}x (per run)"
     )
     print(
-        f"RMS sprung acceleration: RK4 {a_rk4:.5f}, solve_ivp {a_ivp:.5f} m/s^2 "
+        f"RMS sprung acceleration: fixed-step BS3 {a_rk4:.5f}, solve_ivp {a_ivp:.5f} m/s^2 "
         f"({(a_rk4 / a_ivp - 1) * 100:+.3f} %); trace {np.std(r.a_s[win[0] : win[1]]):.5f}"
     )
 
