@@ -25,6 +25,8 @@ setup(
     entry_points={
         "console_scripts": [
             "road_node = bench_nodes.road_node:main",
+            "recorder = bench_nodes.recorder:main",
+            "supervisor = bench_nodes.supervisor:main",
         ],
     },
 )

@@ -32,7 +32,7 @@ def run_node(
         [
             *PROBE,
             "--topic",
-            "/vbench/actuator/setpoint",
+            "/vbench/actuator/setpoint:joint",
             "--expect",
             str(expect),
             "--out",

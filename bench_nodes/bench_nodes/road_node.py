@@ -22,7 +22,7 @@ import time
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.duration import Duration
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
@@ -63,6 +63,8 @@ class RoadNode(Node):
                 ("rate", 1.0),
                 ("min_subscribers", 1),
                 ("subscriber_timeout_s", 30.0),
+                ("flow_window", 0),
+                ("recorder_lead", 5000),
             ],
         )
         v = {param.name: param.value for param in p}
@@ -79,6 +81,11 @@ class RoadNode(Node):
         self.rate = float(v["rate"])
         if not self.rate > 0.0:
             raise VbenchError(f"rate must be > 0, got {self.rate!r}")
+        self.flow_window = int(v["flow_window"])
+        self.recorder_lead = int(v["recorder_lead"])
+        self.recorder_count: int | None = None
+        if self.flow_window < 0:
+            raise VbenchError(f"flow_window must be >= 0, got {self.flow_window}")
         self.min_subscribers = int(v["min_subscribers"])
         self.subscriber_timeout_s = float(v["subscriber_timeout_s"])
         env = load_envelope(v["envelope_file"] or None)
@@ -93,6 +100,8 @@ class RoadNode(Node):
         self.sent = 0
         self.guard_acted = 0
         self._lock = threading.Lock()
+        self._fb = threading.Condition()
+        self.feedback_count = 0
 
         self.pub = self.create_publisher(
             JointState,
@@ -106,12 +115,39 @@ class RoadNode(Node):
             Bool, contract.ESTOP.name, self._on_estop, contract.qos_profile(contract.ESTOP.qos)
         )
         self.create_service(Trigger, contract.ROAD_STOP_SERVICE, self._on_stop)
+        self.fb_sub = None
+        if self.flow_window:
+            self.create_subscription(
+                DiagnosticArray, contract.STATUS.name, self._on_status,
+                contract.qos_profile(contract.STATUS.qos),
+            )  # fmt: skip
+            self.fb_sub = self.create_subscription(
+                JointState, contract.ACTUATOR_FEEDBACK.name, self._on_feedback,
+                contract.qos_profile(contract.ACTUATOR_FEEDBACK.qos),
+            )  # fmt: skip
         self.create_timer(1.0 / contract.STATUS.rate_hz, self.publish_status)
         self.get_logger().info(
             f"{spec.label()}, seed {v['seed']}, {spec.method}: {self.player.total} samples "
             f"({self.player.m_in} ramp-in, {profile.n_samples} run, {self.player.m_out} ramp-out); "
             f"peak stroke {self.preflight.peak_stroke_m * 1e3:.1f} mm"
         )
+
+    def _on_status(self, msg: DiagnosticArray) -> None:
+        for st in msg.status:
+            if st.name == "vbench_recorder":
+                counts = [int(kv.value) for kv in st.values if kv.key.startswith("received:")]
+                if counts:
+                    with self._fb:
+                        self.recorder_count = min(counts)
+                        self._fb.notify()
+
+    def _on_feedback(self, msg: JointState) -> None:
+        # the sample index the bench has answered, from the stamp: a lost message costs nothing
+        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        k = (stamp - self.t0_ns) * self.fs // 1_000_000_000
+        with self._fb:
+            self.feedback_count = max(self.feedback_count, k + 1)
+            self._fb.notify()
 
     def _on_estop(self, msg: Bool) -> None:
         if msg.data:
@@ -134,10 +170,13 @@ class RoadNode(Node):
     def wait_for_subscribers(self) -> bool:
         """Block until ``min_subscribers`` match the setpoint topic (or the timeout)."""
         deadline = time.monotonic() + self.subscriber_timeout_s
-        while self.pub.get_subscription_count() < self.min_subscribers:
+        while self.pub.get_subscription_count() < self.min_subscribers or (
+            self.fb_sub is not None and self.fb_sub.get_publisher_count() < 1
+        ):
             if time.monotonic() > deadline:
                 return False
             time.sleep(0.01)
+        time.sleep(0.1)  # let the matches settle in both directions
         return True
 
     def _publish(self, s: Sample) -> None:
@@ -157,8 +196,34 @@ class RoadNode(Node):
         self.sent += 1
 
     def play(self) -> None:
-        """Publish every sample, paced by the sample clock (scaled by ``rate``) with catch-up."""
+        """Publish every sample: paced by the sample clock (scaled by ``rate``) with catch-up,
+        or, with ``flow_window`` > 0 (accelerated lockstep), as fast as the bench answers, with
+        at most ``flow_window`` samples awaiting their feedback."""
         self.t0_ns = self.get_clock().now().nanoseconds
+        k = 0
+        while self.flow_window:
+
+            def ready(k: int = k) -> bool:
+                rec = self.recorder_count
+                return self.feedback_count >= k - self.flow_window + 1 and (
+                    rec is None or k - rec < self.recorder_lead
+                )
+
+            with self._fb:
+                answered = self._fb.wait_for(ready, timeout=5.0)
+            if not answered:
+                self.trip(f"no feedback from the bench for 5 s at sample {k}")
+                break  # taper out on the sample clock
+            with self._lock:
+                s = self.player.next()
+            if s is None:
+                return
+            self._publish(s)
+            k += 1
+        self._play_paced()
+
+    def _play_paced(self) -> None:
+        """Publish the rest of the run on the sample clock."""
         start = time.monotonic_ns()
         ns_per_sample = 1e9 / (self.fs * self.rate)
         k = 0
@@ -171,8 +236,7 @@ class RoadNode(Node):
                     return
                 self._publish(s)
                 k += 1
-            next_due = start + k * ns_per_sample
-            time.sleep(max(0.0, (next_due - time.monotonic_ns()) * 1e-9))
+            time.sleep(max(0.0, (start + k * ns_per_sample - time.monotonic_ns()) * 1e-9))
 
     def publish_status(self) -> None:
         """Publish the node's state as one DiagnosticStatus."""
@@ -191,6 +255,7 @@ class RoadNode(Node):
             "sent": str(self.sent),
             "guard_acted": str(self.guard_acted),
             "stop_reason": self.player.stop_reason or "",
+            "tripped": self.tripped or "",
         }
         st.values = [KeyValue(key=k, value=v) for k, v in pairs.items()]
         arr = DiagnosticArray()
@@ -209,7 +274,7 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point: ``vbench-road-node --ros-args --params-file ros_ws/params/road_node.yaml``."""
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     node: RoadNode | None = None
-    executor: SingleThreadedExecutor | None = None
+    executor: EventsExecutor | None = None
     spinner: threading.Thread | None = None
     try:
         try:
@@ -225,9 +290,17 @@ def main(argv: list[str] | None = None) -> int:
 
         signal.signal(signal.SIGINT, on_signal)
         signal.signal(signal.SIGTERM, on_signal)
-        executor = SingleThreadedExecutor()
+        executor = EventsExecutor()
         executor.add_node(node)
-        spinner = threading.Thread(target=executor.spin, daemon=True)
+        spinning = threading.Event()
+        spinning.set()
+        ex = executor
+
+        def spin() -> None:
+            while spinning.is_set():
+                ex.spin_once(timeout_sec=0.05)
+
+        spinner = threading.Thread(target=spin, daemon=True)
         spinner.start()
         if not node.wait_for_subscribers():
             print(
@@ -242,9 +315,8 @@ def main(argv: list[str] | None = None) -> int:
         node.get_logger().info(f"done: {node.sent} samples sent, outcome {node.outcome()}")
         return node.outcome()
     finally:
-        if executor is not None:
-            executor.shutdown(timeout_sec=2.0)
         if spinner is not None:
+            spinning.clear()
             spinner.join(timeout=2.0)
         if node is not None:
             node.destroy_node()

@@ -202,6 +202,8 @@ def main(argv: list[str] | None = None) -> int:
             executor.spin_once(timeout_sec=0.1)
         if runner is not None:
             runner.join(timeout=2.0)
+        node.publish_status()  # the final sample count, for the recorder's integrity check
+        time.sleep(0.2)
         return 0
     finally:
         stop.set()

@@ -24,7 +24,7 @@ class OneLineParser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The full parser with every subcommand."""
-    from bench_nodes.cli import road, simulate
+    from bench_nodes.cli import road, run, simulate
 
     parser = OneLineParser(
         prog="vbench", description="vbench: quarter-car suspension test bench on ROS 2 Jazzy"
@@ -32,6 +32,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
     road.register(sub)
     simulate.register(sub)
+    run.register(sub)
     return parser
 
 

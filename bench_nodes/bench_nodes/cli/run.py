@@ -1,0 +1,323 @@
+"""``vbench run``, ``vbench campaign`` and ``vbench bag recover``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from bench_nodes.cli.road import add_road_args, spec_from_args
+from bench_nodes.errors import ConfigError, VbenchError
+from bench_nodes.yamlconfig import read_yaml, validate
+
+EXIT_BAD_INPUT = 2
+
+
+def register(sub: Any) -> None:
+    """Add the ``run``, ``campaign`` and ``bag`` commands."""
+    r = sub.add_parser("run", help="run the bench: drive the actuator, watch limits, record")
+    r.add_argument("--suspension", required=True, help="shipped name or YAML path")
+    r.add_argument("--out", type=Path, default=Path("bags"), help="folder for the bag")
+    r.add_argument("--name", help="bag name (default: suspension, road and time)")
+    _run_args(r)
+    add_road_args(r)
+    r.set_defaults(func=cmd_run)
+    c = sub.add_parser("campaign", help="run every run of a campaign YAML in turn")
+    c.add_argument("campaign", type=Path, help="campaign YAML (see ros_ws/campaigns/)")
+    c.add_argument("--out", type=Path, default=Path("bags"), help="folder for the campaign")
+    _run_args(c)
+    c.set_defaults(func=cmd_campaign)
+    b = sub.add_parser("bag", help="bag tools")
+    bsub = b.add_subparsers(dest="bag_command", required=True, parser_class=type(b))
+    rec = bsub.add_parser("recover", help="repair a bag whose recorder was killed")
+    rec.add_argument("bag", type=Path)
+    rec.add_argument("--json", action="store_true")
+    rec.set_defaults(func=cmd_recover)
+
+
+def _run_args(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("bench")
+    g.add_argument("--hardware", action="store_true", help="drive the real bench (no sim)")
+    g.add_argument("--realtime", action="store_true", help="pace by the 1 kHz sample clock")
+    g.add_argument("--flow-window", type=int, default=8,
+                   help="accelerated lockstep: samples in flight (default 8)")  # fmt: skip
+    g.add_argument("--safety", type=Path, help="safety limits YAML (default: shipped)")
+    g.add_argument("--vehicle", type=Path, help="vehicle YAML (simulation)")
+    g.add_argument("--actuator-config", type=Path, help="actuator YAML (simulation)")
+    g.add_argument("--sensors", type=Path, help="sensors YAML (simulation)")
+    g.add_argument("--json", action="store_true", help="machine-readable summary on stdout")
+
+
+def git_describe() -> str:
+    """The software version: ``git describe --always --dirty`` of this checkout."""
+    try:
+        out = subprocess.run(["git", "describe", "--always", "--dirty", "--tags"],
+                             capture_output=True, text=True, timeout=10,
+                             cwd=Path(__file__).resolve().parents[3])  # fmt: skip
+        return out.stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def prepare(args: argparse.Namespace, suspension: str, bag: Path, spec: Any) -> Any:
+    """Validate everything and build the RunSpec (raises before any process starts)."""
+    from bench_nodes.envelope import load_envelope, require
+    from bench_nodes.playback import ramp_samples
+    from bench_nodes.road import generate
+    from bench_nodes.runner import RunSpec
+    from bench_nodes.safety import load_limits
+    from sim_nodes.sensors import load_sensors
+    from sim_nodes.suspension import load_suspension
+    from sim_nodes.vehicle import load_actuator, load_vehicle
+
+    if bag.exists():
+        raise VbenchError(f"bag '{bag}' exists; refusing to overwrite it")
+    if args.flow_window < 1:
+        raise ConfigError(f"--flow-window must be >= 1, got {args.flow_window}")
+    veh = load_vehicle(args.vehicle)
+    act = load_actuator(args.actuator_config)
+    sen = load_sensors(args.sensors)
+    susp = load_suspension(suspension)
+    susp.bind(veh)
+    load_limits(args.safety)
+    env = load_envelope(args.envelope)
+    prof = generate(spec, args.fs, args.seed)
+    require(prof, env, args.ramp_in_s, args.ramp_out_s)
+    m_in = ramp_samples(args.ramp_in_s, args.fs)
+    m_out = ramp_samples(args.ramp_out_s, args.fs)
+    run_info = {
+        "suspension": susp.name,
+        "suspension_type": susp.type,
+        "suspension_yaml": susp.source_text,
+        "vehicle_yaml": veh.source_text,
+        "actuator_yaml": act.source_text,
+        "sensors_yaml": sen.source_text,
+        "envelope_yaml": Path(args.envelope).read_text()
+        if args.envelope
+        else (Path(__file__).resolve().parents[1] / "config" / "envelope.yaml").read_text(),
+        "road": spec.label(),
+        "road_class": spec.road_class or "",
+        "gd_n0_m3": repr(spec.gd_n0_m3),
+        "speed_kmh": repr(spec.speed_mps * 3.6),
+        "duration_s": repr(spec.duration_s),
+        "seed": str(args.seed),
+        "method": spec.method,
+        "highpass_hz": repr(spec.highpass_hz or 0.0),
+        "fs_hz": str(args.fs),
+        "ramp_in_samples": str(m_in),
+        "ramp_out_samples": str(m_out),
+        "run_samples": str(prof.n_samples),
+        "tyre_stiffness_n_per_m": repr(veh.tyre_stiffness_n_per_m),
+        "tyre_damping_n_s_per_m": repr(veh.tyre_damping_n_s_per_m),
+        "software": git_describe(),
+        "start_time": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "mode": "hardware"
+        if args.hardware
+        else ("sim realtime" if args.realtime else "sim accelerated lockstep"),
+    }
+    road_params = {
+        "road_class": spec.road_class or "",
+        "gd_n0_m3": spec.gd_n0_m3 if not spec.road_class else 0.0,
+        "waviness": spec.waviness,
+        "speed_kmh": spec.speed_mps * 3.6,
+        "duration_s": spec.duration_s,
+        "seed": args.seed,
+        "method": spec.method,
+        "fs_hz": args.fs,
+        "highpass_hz": spec.highpass_hz or 0.0,
+        "ramp_in_s": args.ramp_in_s,
+        "ramp_out_s": args.ramp_out_s,
+    }
+    return RunSpec(
+        bag=bag, suspension=suspension, road_params=road_params, run_info=run_info,
+        hardware=args.hardware, realtime=args.realtime, flow_window=args.flow_window,
+        safety_file=str(args.safety or ""), vehicle_file=str(args.vehicle or ""),
+        actuator_file=str(args.actuator_config or ""), sensors_file=str(args.sensors or ""),
+        envelope_file=str(args.envelope or ""), total_samples=m_in + prof.n_samples + m_out,
+    )  # fmt: skip
+
+
+def _bag_name(suspension: str, spec: Any, seed: int) -> str:
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    road = spec.road_class or "custom"
+    return f"{Path(suspension).stem}_{road}_{spec.speed_mps * 3.6:g}kmh_s{seed}_{stamp}"
+
+
+def run_one(args: argparse.Namespace, run_spec: Any, quiet: bool = False) -> dict[str, Any]:
+    """Execute a prepared run and add the indicators read back from its bag."""
+    from bench_nodes.runner import execute, progress_line
+
+    tty = sys.stderr.isatty()
+    last = [0.0]
+
+    def show(pr: Any) -> None:
+        if quiet or args.json:
+            return
+        now = time.monotonic()
+        if tty:
+            print("\r" + progress_line(pr), end="", file=sys.stderr, flush=True)
+        elif now - last[0] > 5.0:
+            print(progress_line(pr), file=sys.stderr, flush=True)
+            last[0] = now
+
+    summary = execute(run_spec, show)
+    if tty and not args.json and not quiet:
+        print(file=sys.stderr)
+    try:
+        from analysis.bagread import load
+        from analysis.run_metrics import metrics_from_bag
+
+        rec = metrics_from_bag(load(run_spec.bag))
+        summary.update(rec.metrics.as_dict())
+    except VbenchError as exc:
+        summary["metrics_error"] = str(exc)
+    summary["speedup"] = (run_spec.total_samples / 1000.0) / max(summary["road_wall_s"], 1e-9)
+    return summary
+
+
+def print_summary(s: dict[str, Any]) -> None:
+    """The one-screen summary of a run."""
+    print(f"bag        {s['bag']}")
+    print(
+        f"outcome    {s['outcome'].upper()}"
+        + (f" ({s['outcome_reason']})" if s.get("outcome_reason") else "")
+    )
+    pub = s.get("published", {})
+    for topic, t in s.get("topics", {}).items():
+        print(
+            f"  {topic:<30} received {t['received']:>8} of {pub.get(topic)!s:>8}  gaps {t['gaps']}"
+        )
+    for p in s.get("problems", []):
+        print(f"  problem: {p}")
+    if "rms_accel_mps2" in s:
+        print(f"RMS sprung acceleration   {s['rms_accel_mps2']:.4f} m/s^2")
+        print(f"RMS suspension deflection {s['rms_deflection_m'] * 1e3:.3f} mm")
+        print(f"RMS tyre dynamic load     {s['rms_tire_load_n']:.1f} N")
+    elif s.get("metrics_error"):
+        print(f"metrics: {s['metrics_error']}")
+    print(
+        f"wall time  {s['wall_s']:.1f} s (road {s['road_wall_s']:.1f} s, "
+        f"{s['speedup']:.2f}x real time)"
+    )
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """``vbench run``."""
+    from bench_nodes.runner import EXIT
+
+    spec = spec_from_args(args)
+    args.out.mkdir(parents=True, exist_ok=True)
+    bag = args.out / (args.name or _bag_name(args.suspension, spec, args.seed))
+    summary = run_one(args, prepare(args, args.suspension, bag, spec))
+    if args.json:
+        json.dump(summary, sys.stdout, indent=2)
+        print()
+    else:
+        print_summary(summary)
+    return EXIT.get(summary["outcome"], 5)
+
+
+CAMPAIGN_SCHEMA = {
+    "name": (),
+    "road_class": tuple("ABCDEFGH"),
+    "speed_kmh": (0.1, 200.0),
+    "duration_s": (0.1, 1e5),
+    "highpass_hz": (0.0, 100.0),
+    "method": ("spectral", "filtered"),
+    "seed": (0.0, 2**31),
+    "repeats": (1.0, 1000.0),
+    "settle_s": (0.0, 3600.0),
+    "suspensions": (),
+}
+
+
+def load_campaign(path: Path) -> dict[str, Any]:
+    """Load and validate a campaign YAML."""
+    data, _ = read_yaml(path, "campaign")
+    if not isinstance(data, dict):
+        raise ConfigError(f"campaign file '{path}': expected a mapping")
+    susp = data.get("suspensions")
+    name = data.get("name")
+    if not isinstance(susp, list) or not susp or not all(isinstance(s, str) for s in susp):
+        raise ConfigError(f"campaign file '{path}': key 'suspensions' must be a list of names")
+    if not isinstance(name, str) or not name or "/" in name:
+        raise ConfigError(f"campaign file '{path}': key 'name' must be a plain name")
+    rest = {k: v for k, v in data.items() if k not in ("suspensions", "name")}
+    schema = {k: v for k, v in CAMPAIGN_SCHEMA.items() if k not in ("suspensions", "name")}
+    vals = validate(rest, schema, str(path), "campaign",
+                    optional={"highpass_hz": 0.0, "method": "spectral", "repeats": 1.0,
+                              "settle_s": 2.0, "seed": 1.0})  # fmt: skip
+    return {"name": name, "suspensions": susp, **vals}
+
+
+def cmd_campaign(args: argparse.Namespace) -> int:
+    """``vbench campaign``: suspensions x repeats, each repeat on its own seed, shared by all
+    the suspensions of that repeat (common random numbers)."""
+    from bench_nodes.road import make_spec
+    from bench_nodes.runner import EXIT
+
+    camp = load_campaign(args.campaign)
+    folder = args.out / camp["name"]
+    if folder.exists():
+        raise VbenchError(f"campaign folder '{folder}' exists; refusing to overwrite it")
+    plans = []
+    for r in range(int(camp["repeats"])):
+        seed = int(camp["seed"]) + r
+        for s in camp["suspensions"]:
+            ns = argparse.Namespace(**vars(args), road_class=camp["road_class"], gd_n0=None,
+                                    waviness=2.0, speed_kmh=camp["speed_kmh"],
+                                    duration_s=camp["duration_s"], seed=seed,
+                                    method=camp["method"], highpass_hz=camp["highpass_hz"] or None,
+                                    band_lo=0.011, band_hi=2.83, fs=1000, envelope=None,
+                                    ramp_in_s=2.0, ramp_out_s=2.0)  # fmt: skip
+            spec = make_spec(road_class=ns.road_class, speed_kmh=ns.speed_kmh,
+                             duration_s=ns.duration_s, method=ns.method,
+                             highpass_hz=ns.highpass_hz)  # fmt: skip
+            name = f"{Path(s).stem}_r{r + 1}" if camp["repeats"] > 1 else Path(s).stem
+            plans.append((ns, prepare(ns, s, folder / name, spec)))
+    folder.mkdir(parents=True)
+    results = []
+    worst = 0
+    for i, (ns, plan) in enumerate(plans):
+        if i and camp["settle_s"]:
+            time.sleep(camp["settle_s"])  # the suspension comes to rest between runs
+        if not args.json:
+            print(
+                f"run {i + 1}/{len(plans)}: {plan.suspension} seed {ns.seed} -> {plan.bag}",
+                file=sys.stderr,
+            )
+        s = run_one(ns, plan)
+        results.append(s)
+        worst = max(worst, EXIT.get(s["outcome"], 5))
+        if not args.json:
+            print_summary(s)
+    (folder / "campaign.json").write_text(json.dumps(
+        {"campaign": camp, "runs": [{k: v for k, v in r.items() if k != "topics"}
+                                    for r in results]}, indent=2))  # fmt: skip
+    if args.json:
+        json.dump(results, sys.stdout, indent=2)
+        print()
+    else:
+        print(f"campaign {camp['name']}: {len(results)} runs in {folder}")
+    return worst
+
+
+def cmd_recover(args: argparse.Namespace) -> int:
+    """``vbench bag recover``."""
+    from bench_nodes.bag import recover
+
+    res = recover(args.bag)
+    if args.json:
+        json.dump(res, sys.stdout, indent=2)
+        print()
+    else:
+        total = sum(res["messages"].values())
+        print(
+            f"recovered {total} messages into {res['bag']} "
+            f"(damaged original kept as {res['damaged_copy']})"
+        )
+    return 0

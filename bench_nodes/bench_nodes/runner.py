@@ -1,0 +1,313 @@
+"""Orchestration of one bench run: start the node processes, watch, stop them, summarise.
+
+Used by ``vbench run`` and ``vbench campaign``. The nodes are separate processes talking DDS;
+this module only starts them, follows the status topic for progress, and ends them cleanly:
+road node first (it ramps out), then the bench, the supervisor, and last the recorder, which
+closes the bag once everything sent has arrived.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from bench_nodes import contract
+from bench_nodes.errors import VbenchError
+
+BIN = Path(sys.executable).parent
+REPO_PARAMS = Path(__file__).resolve().parents[2] / "ros_ws" / "params"
+EXIT = {"completed": 0, "stopped": 3, "tripped": 4, "incomplete": 5, "recovered": 5}
+
+
+@dataclass
+class RunSpec:
+    """Everything one run needs."""
+
+    bag: Path
+    suspension: str
+    road_params: dict[str, Any]
+    run_info: dict[str, str]
+    hardware: bool = False
+    realtime: bool = False
+    flow_window: int = 8
+    safety_file: str = ""
+    vehicle_file: str = ""
+    actuator_file: str = ""
+    actuator_mode: str = ""
+    sensors_file: str = ""
+    envelope_file: str = ""
+    total_samples: int = 0
+
+
+@dataclass
+class Progress:
+    """What the status topic said last."""
+
+    sample: int = 0
+    total: int = 0
+    state: str = ""
+    rms_accel: str = ""
+    rms_travel: str = ""
+    margins: dict[str, str] = field(default_factory=dict)
+    tripped: str = ""
+    received: dict[str, int] = field(default_factory=dict)
+    publishers: dict[str, int] = field(default_factory=dict)
+    road_sent: int | None = None
+    bench_samples: int | None = None
+
+
+class StatusWatcher:
+    """A small rclpy node in this process: reads the status topic, calls the stop service."""
+
+    def __init__(self) -> None:
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.experimental import EventsExecutor
+        from rclpy.signals import SignalHandlerOptions
+        from std_srvs.srv import Trigger
+
+        if not rclpy.ok():
+            rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+        self._rclpy = rclpy
+        self.node = rclpy.create_node(f"vbench_cli_{os.getpid()}")
+        self.progress = Progress()
+        self._trigger = Trigger
+        self.stop_client = self.node.create_client(Trigger, contract.ROAD_STOP_SERVICE)
+        self.node.create_subscription(DiagnosticArray, contract.STATUS.name, self._on_status,
+                                      contract.qos_profile(contract.STATUS.qos))  # fmt: skip
+        self.executor = EventsExecutor()
+        self.executor.add_node(self.node)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        while not self._stop.is_set():
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def _on_status(self, msg: Any) -> None:
+        pr = self.progress
+        for st in msg.status:
+            v = {kv.key: kv.value for kv in st.values}
+            if st.name == "vbench_road":
+                pr.sample, pr.total = int(v.get("sample", 0)), int(v.get("total_samples", 0))
+                pr.state, pr.road_sent = v.get("state", ""), int(v.get("sent", 0))
+                pr.tripped = pr.tripped or v.get("tripped", "")
+            elif st.name == "vbench_supervisor":
+                pr.rms_accel, pr.rms_travel = v.get("rms_accel", ""), v.get("rms_travel", "")
+                pr.margins = {k[7:]: x for k, x in v.items() if k.startswith("margin:")}
+                pr.tripped = v.get("tripped", "") or pr.tripped
+            elif st.name == "vbench_recorder":
+                pr.received = {k[9:]: int(x) for k, x in v.items() if k.startswith("received:")}
+                pr.publishers = {
+                    k[11:]: int(x) for k, x in v.items() if k.startswith("publishers:")
+                }
+            elif st.name == "vbench_sim_bench":
+                pr.bench_samples = int(v.get("samples", 0))
+
+    def publishers(self, topic: str) -> int:
+        """How many publishers this process sees on ``topic``."""
+        return self.node.count_publishers(topic)
+
+    def request_stop(self) -> None:
+        """Ask the road node to taper out."""
+        if self.stop_client.service_is_ready():
+            self.stop_client.call_async(self._trigger.Request())
+
+    def close(self) -> None:
+        """End the watcher node."""
+        self._stop.set()
+        self._thread.join(timeout=2.0)
+        self.node.destroy_node()
+
+
+def _params(name: str, values: dict[str, Any]) -> list[str]:
+    args = ["--ros-args"]
+    params_file = REPO_PARAMS / f"{name}.yaml"
+    if params_file.exists():
+        args += ["--params-file", str(params_file)]
+    for k, v in values.items():
+        args += ["-p", f"{k}:={v}" if v != "" else f"{k}:=''"]  # '' is YAML's empty string
+    return args
+
+
+class Processes:
+    """Child processes in their own sessions; all ended, even on error."""
+
+    def __init__(self) -> None:
+        self.procs: dict[str, subprocess.Popen[str]] = {}
+        self.logdir = Path(tempfile.mkdtemp(prefix="vbench-run-"))
+
+    def start(self, name: str, exe: str, args: list[str]) -> subprocess.Popen[str]:
+        """Start a node; its output goes to a log file (and the recorder's stdout to a pipe)."""
+        log = open(self.logdir / f"{name}.log", "w")  # noqa: SIM115 (closed with the process)
+        p = subprocess.Popen([str(BIN / exe), *args], stdout=subprocess.PIPE, stderr=log,
+                             text=True, start_new_session=True)  # fmt: skip
+        self.procs[name] = p
+        return p
+
+    def stop(self, name: str, timeout: float = 20.0) -> tuple[int | None, str]:
+        """SIGINT a node and wait; SIGKILL if it hangs. Returns (exit code, stdout)."""
+        p = self.procs.get(name)
+        if p is None:
+            return None, ""
+        if p.poll() is None:
+            with contextlib.suppress(ProcessLookupError):
+                p.send_signal(signal.SIGINT)
+        try:
+            out, _ = p.communicate(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(p.pid, signal.SIGKILL)
+            out, _ = p.communicate()
+        return p.returncode, out or ""
+
+    def log_tail(self, name: str) -> str:
+        """Last line of a node's log (for one-line errors)."""
+        lines = (self.logdir / f"{name}.log").read_text().strip().splitlines()
+        return lines[-1] if lines else ""
+
+    def end_all(self) -> None:
+        """Terminate anything still running."""
+        for p in self.procs.values():
+            if p.poll() is None:
+                with contextlib.suppress(ProcessLookupError):
+                    os.killpg(p.pid, signal.SIGTERM)
+        for p in self.procs.values():
+            try:
+                p.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                with contextlib.suppress(ProcessLookupError):
+                    os.killpg(p.pid, signal.SIGKILL)
+                p.wait()
+
+
+def execute(spec: RunSpec, on_progress: Callable[[Progress], None] | None = None) -> dict[str, Any]:
+    """Run one bench run to its end; returns the recorder's summary (plus timings).
+
+    SIGINT during the run asks the road node to taper out; the bag is kept.
+    """
+    procs = Processes()
+    watcher = StatusWatcher()
+    interrupted = threading.Event()
+    old = signal.signal(signal.SIGINT, lambda *_: interrupted.set())
+    t_start = time.monotonic()
+    try:
+        info = spec.bag.parent / f".{spec.bag.name}.run.yaml"
+        info.write_text(yaml.safe_dump(spec.run_info))
+        procs.start("recorder", "vbench-recorder", _params("recorder", {
+            "bag": str(spec.bag), "run_info_file": str(info)}))  # fmt: skip
+        procs.start(
+            "supervisor",
+            "vbench-supervisor",
+            _params(
+                "supervisor",
+                {"limits_file": spec.safety_file, "paced": spec.realtime or spec.hardware},
+            ),
+        )
+        subscribers = 2
+        if not spec.hardware:
+            procs.start("bench", "vbench-sim-bench", _params("sim_bench", {
+                "suspension": spec.suspension,
+                "vehicle_file": spec.vehicle_file,
+                "actuator_file": spec.actuator_file,
+                "actuator_mode": spec.actuator_mode,
+                "sensors_file": spec.sensors_file,
+                "noise_seed": spec.road_params.get("seed", 1),
+                "mode": "lockstep",
+            }))  # fmt: skip
+            subscribers = 3
+        else:
+            deadline = time.monotonic() + 30
+            while watcher.publishers(contract.ACTUATOR_FEEDBACK.name) < 1:
+                if time.monotonic() > deadline:
+                    raise VbenchError("no hardware bench publishing actuator feedback within 30 s")
+                time.sleep(0.1)
+            subscribers = 3
+        # the recorder must see every sensor publisher before the first sample is sent:
+        # anything published before discovery completes is lost (VOLATILE durability)
+        deadline = time.monotonic() + 30
+        bench_topics = (contract.ACTUATOR_FEEDBACK.name, contract.ACCELEROMETER.name,
+                        contract.DISPLACEMENT.name)  # fmt: skip
+        while not all(watcher.progress.publishers.get(t, 0) >= 1 for t in bench_topics):
+            for name in ("recorder", "supervisor", "bench"):
+                p = procs.procs.get(name)
+                if p is not None and p.poll() is not None:
+                    raise VbenchError(f"{name} node ended early: {procs.log_tail(name)}")
+            if time.monotonic() > deadline:
+                raise VbenchError("the recorder did not discover the bench's topics within 30 s")
+            time.sleep(0.05)
+        road_params = dict(spec.road_params, min_subscribers=subscribers,
+                           envelope_file=spec.envelope_file,
+                           flow_window=0 if spec.realtime else spec.flow_window)  # fmt: skip
+        road = procs.start("road", "vbench-road-node", _params("road_node", road_params))
+        while road.poll() is None:
+            for name in ("recorder", "supervisor", "bench"):
+                p = procs.procs.get(name)
+                if p is not None and p.poll() is not None:
+                    raise VbenchError(f"{name} node ended early: {procs.log_tail(name)}")
+            if interrupted.is_set():
+                watcher.request_stop()
+                interrupted.clear()
+            if on_progress is not None:
+                on_progress(watcher.progress)
+            time.sleep(0.1)
+        if road.returncode == 2:
+            raise VbenchError(procs.log_tail("road").replace("vbench_road: ", ""))
+        t_road = time.monotonic() - t_start
+        # let the recorder receive everything the road sent before anything is stopped
+        sent = watcher.progress.road_sent
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline and sent is not None:
+            got = watcher.progress.received.get(contract.ACTUATOR_SETPOINT.name, 0)
+            fb = watcher.progress.received.get(contract.ACTUATOR_FEEDBACK.name, 0)
+            if got >= sent and (spec.hardware or fb >= sent):
+                break
+            time.sleep(0.05)
+        time.sleep(0.3)
+        procs.stop("bench")
+        time.sleep(0.3)  # the bench's final status (its sample count) reaches the recorder
+        procs.stop("supervisor")
+        rc, out = procs.stop("recorder", timeout=60)
+        if rc != 0:
+            raise VbenchError(f"recorder failed: {procs.log_tail('recorder')}")
+        lines = [ln for ln in out.strip().splitlines() if ln.startswith("{")]
+        summary: dict[str, Any] = json.loads(lines[-1]) if lines else {"outcome": "incomplete"}
+        summary["bag"] = str(spec.bag)
+        summary["wall_s"] = time.monotonic() - t_start
+        summary["road_wall_s"] = t_road
+        summary["road_exit"] = road.returncode
+        return summary
+    finally:
+        signal.signal(signal.SIGINT, old)
+        procs.end_all()
+        watcher.close()
+        info_file = spec.bag.parent / f".{spec.bag.name}.run.yaml"
+        if info_file.exists():
+            info_file.unlink()
+
+
+def progress_line(pr: Progress, width: int = 30) -> str:
+    """A one-line progress bar with live RMS and the smallest limit margin."""
+    frac = pr.sample / pr.total if pr.total else 0.0
+    bar = "#" * int(frac * width) + "-" * (width - int(frac * width))
+    margin = ""
+    if pr.margins:
+        k, m = min(pr.margins.items(), key=lambda kv: float(kv[1]))
+        margin = f" margin {k} {float(m):.0%}"
+    rms = f" rms a {float(pr.rms_accel):.3f} m/s^2" if pr.rms_accel else ""
+    trip = f" TRIPPED: {pr.tripped}" if pr.tripped else ""
+    return f"[{bar}] {frac:6.1%} {pr.state:<9}{rms}{margin}{trip}"

@@ -1,0 +1,209 @@
+"""Safety supervision logic (pure Python): graded limits, latched trips, staleness.
+
+The supervisor node feeds each sample to :class:`Supervisor`; it returns the new events. A trip
+is latched until :meth:`Supervisor.reset`. Limits come from ``config/safety.yaml``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from bench_nodes.errors import ConfigError
+from bench_nodes.yamlconfig import read_yaml, validate
+
+DEFAULT_SAFETY = Path(__file__).with_name("config") / "safety.yaml"
+
+_SCHEMA = {
+    "stroke_warn_m": (1e-4, 1.0),
+    "stroke_trip_m": (1e-4, 1.0),
+    "velocity_warn_mps": (1e-3, 10.0),
+    "velocity_trip_mps": (1e-3, 10.0),
+    "accel_warn_mps2": (0.1, 2000.0),
+    "accel_trip_mps2": (0.1, 2000.0),
+    "wire_offset_m": (0.0, 5.0),
+    "travel_warn_m": (1e-3, 5.0),
+    "travel_trip_m": (1e-3, 5.0),
+    "rod_offset_m": (0.0, 5.0),
+    "tyre_unload_warn_m": (1e-4, 1.0),
+    "tyre_unload_trip_m": (1e-4, 1.0),
+    "stale_trip_s": (1e-3, 10.0),
+    "silence_trip_s": (1e-2, 60.0),
+    "saturation_action": ("trip", "warn"),
+}
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Warn and trip limits (SI units)."""
+
+    stroke_warn_m: float
+    stroke_trip_m: float
+    velocity_warn_mps: float
+    velocity_trip_mps: float
+    accel_warn_mps2: float
+    accel_trip_mps2: float
+    wire_offset_m: float
+    travel_warn_m: float
+    travel_trip_m: float
+    rod_offset_m: float
+    tyre_unload_warn_m: float
+    tyre_unload_trip_m: float
+    stale_trip_s: float
+    silence_trip_s: float
+    saturation_action: str
+
+
+def load_limits(path: str | Path | None = None) -> Limits:
+    """Load and validate a safety YAML (default: shipped); warn limits must be below trip."""
+    p = Path(path) if path else DEFAULT_SAFETY
+    data, _ = read_yaml(p, "safety")
+    lim = Limits(**validate(data, _SCHEMA, str(p), "safety"))
+    for q in ("stroke", "velocity", "accel", "travel", "tyre_unload"):
+        unit = {"velocity": "mps", "accel": "mps2"}.get(q, "m")
+        if getattr(lim, f"{q}_warn_{unit}") >= getattr(lim, f"{q}_trip_{unit}"):
+            raise ConfigError(f"safety file '{p}': key '{q}_warn_{unit}' must be below the trip")
+    return lim
+
+
+@dataclass(frozen=True)
+class Event:
+    """A warning or trip: level ('warn' | 'trip'), check name, cause, sample stamp (ns)."""
+
+    level: str
+    check: str
+    cause: str
+    stamp_ns: int
+
+
+@dataclass
+class Supervisor:
+    """Graded checks with a latched trip."""
+
+    limits: Limits
+    paced: bool = True  # real time: sample-clock staleness applies; accelerated: silence only
+    tripped: Event | None = None
+    warnings: dict[str, Event] = field(default_factory=dict)
+    last_seen: dict[str, float] = field(default_factory=dict)
+    last_stamp: dict[str, int] = field(default_factory=dict)
+    margins: dict[str, float] = field(default_factory=dict)
+
+    def _grade(
+        self, check: str, value: float, warn: float, trip: float, what: str, stamp: int
+    ) -> list[Event]:
+        self.margins[check] = min(self.margins.get(check, 1.0), 1.0 - abs(value) / trip)
+        if abs(value) > trip:
+            return self._trip(check, f"{what} {value:+.4g} beyond the trip limit {trip:g}", stamp)
+        if abs(value) > warn and check not in self.warnings:
+            ev = Event("warn", check, f"{what} {value:+.4g} beyond the warn limit {warn:g}", stamp)
+            self.warnings[check] = ev
+            return [ev]
+        return []
+
+    def _trip(self, check: str, cause: str, stamp: int) -> list[Event]:
+        if self.tripped is not None:
+            return []
+        self.tripped = Event("trip", check, cause, stamp)
+        return [self.tripped]
+
+    def estop(self, stamp: int) -> list[Event]:
+        """An operator's e-stop: trips at once."""
+        return self._trip("estop", "e-stop pressed", stamp)
+
+    def setpoint(self, w: float, wd: float, stamp: int, now: float) -> list[Event]:
+        """Check an actuator setpoint (m, m/s)."""
+        lim = self.limits
+        self.last_seen["setpoint"] = now
+        ev = self._lag("setpoint", stamp)
+        return ev + self._grade("setpoint_stroke", w, lim.stroke_warn_m, lim.stroke_trip_m,
+                                "setpoint position (m)", stamp) + self._grade(
+            "setpoint_velocity", wd, lim.velocity_warn_mps, lim.velocity_trip_mps,
+            "setpoint velocity (m/s)", stamp)  # fmt: skip
+
+    def feedback(self, x: float, v: float, stamp: int, now: float) -> list[Event]:
+        """Check the actuator feedback (m, m/s)."""
+        lim = self.limits
+        self.last_seen["feedback"] = now
+        ev = self._lag("feedback", stamp)
+        return ev + self._grade("actuator_stroke", x, lim.stroke_warn_m, lim.stroke_trip_m,
+                                "actuator position (m)", stamp) + self._grade(
+            "actuator_velocity", v, lim.velocity_warn_mps, lim.velocity_trip_mps,
+            "actuator velocity (m/s)", stamp)  # fmt: skip
+
+    def _saturated(self, sensor: str, stamp: int) -> list[Event]:
+        cause = f"{sensor} saturated"
+        if self.limits.saturation_action == "trip":
+            return self._trip(f"{sensor}_saturation", cause, stamp)
+        if f"{sensor}_saturation" in self.warnings:
+            return []
+        ev = Event("warn", f"{sensor}_saturation", cause, stamp)
+        self.warnings[ev.check] = ev
+        return [ev]
+
+    def accel(self, a: float, saturated: bool, stamp: int, now: float) -> list[Event]:
+        """Check the sprung-mass acceleration (m/s^2)."""
+        self.last_seen["accel"] = now
+        ev = self._lag("accel", stamp)
+        ev += self._saturated("accelerometer", stamp) if saturated else []
+        lim = self.limits
+        return ev + self._grade("sprung_accel", a, lim.accel_warn_mps2, lim.accel_trip_mps2,
+                                "sprung acceleration (m/s^2)", stamp)  # fmt: skip
+
+    def displacement(
+        self, wire: float, rod: float, wire_sat: bool, rod_sat: bool, stamp: int, now: float
+    ) -> list[Event]:
+        """Check suspension travel (pull-wire) and tyre unloading (pull-rod), m."""
+        self.last_seen["displacement"] = now
+        lim = self.limits
+        ev: list[Event] = self._lag("displacement", stamp)
+        if wire_sat:
+            ev += self._saturated("pull-wire", stamp)
+        if rod_sat:
+            ev += self._saturated("pull-rod", stamp)
+        ev += self._grade("suspension_travel", wire - lim.wire_offset_m, lim.travel_warn_m,
+                          lim.travel_trip_m, "suspension travel (m)", stamp)  # fmt: skip
+        unload = max(0.0, rod - lim.rod_offset_m)  # tyre extension unloads the tyre
+        ev += self._grade("tyre_unloading", unload, lim.tyre_unload_warn_m,
+                          lim.tyre_unload_trip_m, "tyre unloading (m)", stamp)  # fmt: skip
+        return ev
+
+    def _lag(self, name: str, stamp: int) -> list[Event]:
+        """A sensor is stale when the setpoints have moved on by more than stale_trip_s of
+        sample time since its last sample *and* it has been silent that long on the wall
+        clock (so neither an accelerated run nor a backlog in this process trips it)."""
+        self.last_stamp[name] = stamp
+        sp = self.last_stamp.get("setpoint")
+        if sp is None or not self.paced:
+            return []
+        now = self.last_seen.get(name, 0.0)
+        for sensor in ("feedback", "accel", "displacement"):
+            last = self.last_stamp.get(sensor)
+            silent = now - self.last_seen.get(sensor, now)
+            if (
+                last is not None
+                and sp - last > self.limits.stale_trip_s * 1e9
+                and silent > self.limits.stale_trip_s
+            ):
+                lag = (sp - last) * 1e-9
+                return self._trip(f"{sensor}_stale",
+                                  f"{sensor} {lag:.3f} s of sample time behind the setpoints",
+                                  stamp)  # fmt: skip
+        return []
+
+    def stale(self, now: float, stamp: int) -> list[Event]:
+        """Trip when every sensor has been silent (wall clock) for silence_trip_s."""
+        sensors = [self.last_seen[k] for k in ("feedback", "accel", "displacement")
+                   if k in self.last_seen]  # fmt: skip
+        if sensors and now - max(sensors) > self.limits.silence_trip_s:
+            return self._trip(
+                "sensors_silent", f"no sensor sample for {now - max(sensors):.3f} s", stamp
+            )
+        return []
+
+    def reset(self) -> None:
+        """Clear the latched trip and the warnings (the operator's reset)."""
+        self.tripped = None
+        self.warnings.clear()
+        self.last_seen.clear()
+        self.last_stamp.clear()
+        self.margins.clear()

@@ -1,0 +1,247 @@
+"""`vbench run` end to end over real DDS: recording, readers we did not write, safety, crash."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from bench_nodes import contract
+from bench_nodes.playback import played
+from bench_nodes.road import generate, make_spec
+from sim_nodes.model import simulate
+from sim_nodes.sensors import load_sensors
+from sim_nodes.suspension import load_suspension
+from sim_nodes.vehicle import load_actuator, load_vehicle
+from tests.conftest import BIN, REPO, Processes, vbench_exe
+
+pytestmark = pytest.mark.ros
+ROAD = ["--road", "D", "--speed-kmh", "15", "--highpass-hz", "0.1"]
+
+
+def _shm() -> set[str]:
+    return {p for p in os.listdir("/dev/shm") if p.startswith(("fastrtps", "fast_datasharing"))}
+
+
+def _run(env: dict[str, str], *args: str, timeout: float = 600) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([vbench_exe(), "run", *args], env=env, capture_output=True, text=True,
+                          timeout=timeout, cwd=REPO)  # fmt: skip
+
+
+def _vbench_procs() -> list[str]:
+    out = subprocess.run(["pgrep", "-af", "vbench-(road|sim-bench|recorder|supervisor)"],
+                         capture_output=True, text=True)  # fmt: skip
+    return [ln for ln in out.stdout.splitlines() if "pgrep" not in ln]
+
+
+@pytest.mark.slow
+def test_accelerated_run_is_complete_and_opens_in_rosbags_and_rerun(
+    ros_env: dict[str, str], tmp_path: Path
+) -> None:
+    shm_before = _shm()
+    r = _run(ros_env, "--suspension", "hp_optimised", *ROAD, "--duration-s", "20", "--seed",
+             "3", "--out", str(tmp_path), "--name", "acc", "--json")  # fmt: skip
+    assert r.returncode == 0, r.stderr[-2000:]
+    s = json.loads(r.stdout)
+    n = 24_000
+    assert s["outcome"] == "completed" and s["clean"]
+    for topic in ("/vbench/actuator/setpoint", "/vbench/actuator/feedback",
+                  "/vbench/sensors/accel", "/vbench/sensors/displacement"):  # fmt: skip
+        assert s["topics"][topic]["received"] == n and s["topics"][topic]["gaps"] == 0
+        assert s["published"][topic] == n
+    bag = tmp_path / "acc"
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["version"] == 9 and meta["storage_identifier"] == "mcap"
+    assert meta["custom_data"]["outcome"] == "completed"
+    assert "bore_diameter_m: 0.080" in meta["custom_data"]["suspension_yaml"]
+
+    # an independent reader: rosbags reads every message; values are what the bench sent
+    from rosbags.highlevel import AnyReader
+
+    accel = []
+    with AnyReader([bag]) as reader:
+        counts = {c.topic: 0 for c in reader.connections}
+        for conn, _, raw in reader.messages():
+            msg = reader.deserialize(raw, conn.msgtype)
+            counts[conn.topic] += 1
+            if conn.topic == contract.ACCELEROMETER.name:
+                accel.append(msg.linear_acceleration.z)
+    assert counts[contract.ACCELEROMETER.name] == n
+    spec = make_spec(road_class="D", speed_kmh=15, duration_s=20, highpass_hz=0.1)
+    w, wd, _ = played(generate(spec, 1000, 3), 2.0, 2.0)
+    ref = simulate(load_vehicle(), load_suspension("hp_optimised"), w, wd, 1000,
+                   load_actuator(), load_sensors(), 3)  # fmt: skip
+    assert ref.sensors is not None
+    np.testing.assert_allclose(accel, ref.sensors.accel_mps2[:, 2], rtol=0, atol=1e-9)
+
+    # the MCAP as rosbag2 writes it
+    from mcap.reader import make_reader
+
+    with open(bag / "acc_0.mcap", "rb") as fh:
+        rd = make_reader(fh)
+        assert rd.get_header().profile == "ros2"
+        summ = rd.get_summary()
+        assert {sc.encoding for sc in summ.schemas.values()} == {"ros2msg"}
+        for ch in summ.channels.values():
+            assert ch.message_encoding == "cdr"
+            assert ch.metadata["topic_type_hash"].startswith("RIHS01_")
+            assert "reliability: reliable" in ch.metadata["offered_qos_profiles"]
+        imu = next(sc for sc in summ.schemas.values() if sc.name == "sensor_msgs/msg/Imu")
+        assert imu.data.decode().count("MSG: ") == 4
+        names = [m.name for m in rd.iter_metadata()]
+    assert names.count("rosbag2") == 2 and names.count("vbench.run") == 2
+
+    # Rerun's own converter turns it into plottable scalars
+    rrd = tmp_path / "acc.rrd"
+    cv = subprocess.run([str(BIN / "rerun"), "mcap", "convert", str(bag / "acc_0.mcap"), "-o",
+                         str(rrd)], capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert cv.returncode == 0, cv.stderr[-1000:]
+    pr = subprocess.run([str(BIN / "rerun"), "rrd", "print", str(rrd)], capture_output=True,
+                        text=True, timeout=300)  # fmt: skip
+    for entity in ("/vbench/sensors/accel", "/vbench/sensors/displacement/position"):
+        assert any(entity in ln and "Scalars" in ln for ln in pr.stdout.splitlines()), entity
+    assert not _vbench_procs()
+    assert _shm() <= shm_before
+
+
+def test_run_refuses_an_existing_bag_and_an_infeasible_road(
+    ros_env: dict[str, str], tmp_path: Path
+) -> None:
+    (tmp_path / "taken").mkdir()
+    r = _run(ros_env, "--suspension", "hp_original", *ROAD, "--duration-s", "5",
+             "--out", str(tmp_path), "--name", "taken")  # fmt: skip
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1 and "refusing to overwrite" in lines[0]
+    r = _run(ros_env, "--suspension", "hp_original", "--road", "D", "--speed-kmh", "40",
+             "--duration-s", "5", "--out", str(tmp_path))  # fmt: skip
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1 and "pre-flight refused" in lines[0]
+    assert not _vbench_procs()
+
+
+def test_limit_trip_ramps_down_within_10ms_and_is_recorded(
+    ros_env: dict[str, str], tmp_path: Path
+) -> None:
+    """Real time, a travel limit that the road exceeds: the trip begins the ramp-down within
+    10 ms of sample time, the actuator returns to 0 smoothly, and the bag holds the cause."""
+    limits = yaml.safe_load((REPO / "bench_nodes/bench_nodes/config/safety.yaml").read_text())
+    limits.update(travel_warn_m=0.004, travel_trip_m=0.006)
+    lim = tmp_path / "tight.yaml"
+    lim.write_text(yaml.safe_dump(limits))
+    r = _run(ros_env, "--suspension", "hp_original", *ROAD, "--duration-s", "15", "--seed",
+             "1", "--realtime", "--safety", str(lim), "--out", str(tmp_path), "--name", "trip",
+             "--json")  # fmt: skip
+    assert r.returncode == 4, r.stderr[-2000:]
+    s = json.loads(r.stdout)
+    assert s["outcome"] == "tripped" and "suspension travel" in s["outcome_reason"]
+    from analysis.bagread import load
+
+    bag = load(tmp_path / "trip")
+    sp = bag.stamps[contract.ACTUATOR_SETPOINT.name]
+    pos = bag.fields[contract.ACTUATOR_SETPOINT.name]["position"][:, 0]
+    spec = make_spec(road_class="D", speed_kmh=15, duration_s=15, highpass_hz=0.1)
+    w_nom, _, _ = played(generate(spec, 1000, 1), 2.0, 2.0)
+    k_ramp = int(np.nonzero(pos != w_nom[: pos.size])[0][0])
+    # the offending sample: the first displacement reading beyond the trip limit
+    disp = bag.fields[contract.DISPLACEMENT.name]["position"][:, 0]
+    k_trip = int(np.nonzero(np.abs(disp - 0.125) > 0.006)[0][0])
+    print(f"trip at sample {k_trip}, ramp-down from sample {k_ramp}")
+    assert 0 <= k_ramp - k_trip <= 10
+    assert pos[-1] == 0.0 and pos.size == k_ramp + 500
+    assert np.max(np.abs(np.diff(pos))) < 1e-3
+    assert np.all(np.diff(sp) == 1_000_000)
+    assert bag.run["outcome"] == "tripped"
+
+
+@pytest.mark.slow
+def test_sigkill_of_the_recorder_then_recover(
+    procs: Processes, ros_env: dict[str, str], tmp_path: Path
+) -> None:
+    """Kill -9 the recorder mid-run: `vbench bag recover` gives a bag rosbags reads, holding
+    every sample sent up to at most 0.25 s before the kill."""
+    bag = tmp_path / "crash"
+    params = str(REPO / "ros_ws/params")
+    rec = procs.start([str(BIN / "vbench-recorder"), "--ros-args", "--params-file",
+                       f"{params}/recorder.yaml", "-p", f"bag:={bag}"], ros_env)  # fmt: skip
+    procs.start([str(BIN / "vbench-sim-bench"), "--ros-args", "--params-file",
+                 f"{params}/sim_bench.yaml"], ros_env)  # fmt: skip
+    road = procs.start([str(BIN / "vbench-road-node"), "--ros-args", "--params-file",
+                        f"{params}/road_node.yaml", "-p", "duration_s:=40.0", "-p",
+                        "speed_kmh:=15.0", "-p", "min_subscribers:=2"], ros_env)  # fmt: skip
+    time.sleep(20)
+    t_kill = time.time_ns()
+    os.kill(rec.pid, signal.SIGKILL)
+    rec.wait(timeout=10)
+    road.send_signal(signal.SIGINT)
+    road.communicate(timeout=60)
+    with pytest.raises(Exception, match=r"truncated|recover"):
+        from analysis.bagread import load
+
+        load(bag)
+    out = subprocess.run([vbench_exe(), "bag", "recover", str(bag), "--json"],
+                         capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    assert (bag / "crash_0.mcap.damaged").exists()
+    from rosbags.highlevel import AnyReader
+
+    stamps = []
+    with AnyReader([bag]) as reader:
+        conns = [c for c in reader.connections if c.topic == contract.ACTUATOR_SETPOINT.name]
+        for conn, _, raw in reader.messages(connections=conns):
+            m = reader.deserialize(raw, conn.msgtype)
+            stamps.append(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec)
+    st = np.array(stamps)
+    assert st.size > 10_000 and np.all(np.diff(st) == 1_000_000)
+    lost_s = (t_kill - st[-1]) * 1e-9
+    print(f"recovered {st.size} setpoints; the last one {lost_s:.3f} s before the kill")
+    assert lost_s < 0.25
+    # again: a second recovery is refused (the damaged original is kept, never overwritten)
+    again = subprocess.run([vbench_exe(), "bag", "recover", str(bag)], capture_output=True,
+                           text=True, timeout=60)  # fmt: skip
+    assert again.returncode == 2 and "already recovered" in again.stderr
+
+
+def _busy() -> subprocess.Popen[str]:
+    return subprocess.Popen([sys.executable, "-c", "import time\nt=time.time()\n"
+                             "while time.time()-t<400: pass"], text=True)  # fmt: skip
+
+
+@pytest.mark.slow
+def test_200s_realtime_run_with_a_busy_core_loses_nothing(
+    ros_env: dict[str, str], tmp_path: Path
+) -> None:
+    busy = _busy()
+    try:
+        r = _run(
+            ros_env,
+            "--suspension",
+            "hp_original",
+            *ROAD,
+            "--duration-s",
+            "200",
+            "--seed",
+            "2",
+            "--realtime",
+            "--out",
+            str(tmp_path),
+            "--name",
+            "rt",
+            "--json",
+        )
+    finally:
+        busy.kill()
+        busy.wait()
+    assert r.returncode == 0, r.stderr[-2000:]
+    s = json.loads(r.stdout)
+    print({k: (v["received"], v["gaps"]) for k, v in s["topics"].items()})
+    assert s["outcome"] == "completed" and s["clean"]
+    for v in s["topics"].values():
+        assert v["received"] == 204_000 and v["gaps"] == 0
