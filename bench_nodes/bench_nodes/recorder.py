@@ -57,7 +57,13 @@ class RecorderNode(Node):
     def __init__(self) -> None:
         super().__init__("vbench_recorder")
         p = self.declare_parameters(
-            "", [("bag", ""), ("run_info_file", ""), ("fs_hz", contract.SAMPLE_RATE_HZ)]
+            "",
+            [
+                ("bag", ""),
+                ("run_info_file", ""),
+                ("fs_hz", contract.SAMPLE_RATE_HZ),
+                ("published_file", ""),
+            ],
         )
         v = {param.name: param.value for param in p}
         if not v["bag"]:
@@ -70,6 +76,7 @@ class RecorderNode(Node):
                 raise VbenchError(f"cannot read run info '{v['run_info_file']}': {exc}") from None
             run_info.update({str(k): str(x) for k, x in (loaded or {}).items()})
         run_info["recorder_start_ns"] = str(time.time_ns())
+        self.published_file = Path(v["published_file"]) if v["published_file"] else None
         self.bag = BagWriter(Path(v["bag"]), contract.TOPICS, run_info)
         period = 1_000_000_000 // int(v["fs_hz"])
         self.trackers = {t.name: StampTracker(period) for t in STREAMS}
@@ -119,9 +126,14 @@ class RecorderNode(Node):
 
     def published(self) -> dict[str, int | None]:
         """What each stream's publisher says it sent (None when it never said)."""
+        final: dict[str, int] = {}
+        if self.published_file is not None and self.published_file.exists():
+            final = json.loads(self.published_file.read_text())  # the publishers' exit counts
         out: dict[str, int | None] = {}
         for topic, (node, key) in PUBLISHED_BY.items():
-            val = self.node_status.get(node, {}).get(key)
+            val = final.get(node, {}).get(key) if final else None  # type: ignore[union-attr]
+            if val is None:
+                val = self.node_status.get(node, {}).get(key)
             out[topic] = int(val) if val is not None else None
         return out
 

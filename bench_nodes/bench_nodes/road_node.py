@@ -14,6 +14,7 @@ road that fails pre-flight.
 
 from __future__ import annotations
 
+import json
 import signal
 import sys
 import threading
@@ -313,6 +314,7 @@ def main(argv: list[str] | None = None) -> int:
         node.publish_status()
         node.pub.wait_for_all_acked(Duration(seconds=10))
         node.get_logger().info(f"done: {node.sent} samples sent, outcome {node.outcome()}")
+        print(json.dumps({"sent": node.sent}), flush=True)
         return node.outcome()
     finally:
         if spinner is not None:

@@ -208,8 +208,10 @@ def execute(spec: RunSpec, on_progress: Callable[[Progress], None] | None = None
     try:
         info = spec.bag.parent / f".{spec.bag.name}.run.yaml"
         info.write_text(yaml.safe_dump(spec.run_info))
+        published = procs.logdir / "published.json"
         procs.start("recorder", "vbench-recorder", _params("recorder", {
-            "bag": str(spec.bag), "run_info_file": str(info)}))  # fmt: skip
+            "bag": str(spec.bag), "run_info_file": str(info),
+            "published_file": str(published)}))  # fmt: skip
         procs.start(
             "supervisor",
             "vbench-supervisor",
@@ -278,8 +280,10 @@ def execute(spec: RunSpec, on_progress: Callable[[Progress], None] | None = None
                 break
             time.sleep(0.05)
         time.sleep(0.3)
-        procs.stop("bench")
-        time.sleep(0.3)  # the bench's final status (its sample count) reaches the recorder
+        _, bench_out = procs.stop("bench")
+        road_out = road.stdout.read() if road.stdout else ""
+        final = {"vbench_sim_bench": _last_json(bench_out), "vbench_road": _last_json(road_out)}
+        published.write_text(json.dumps(final))  # the publishers' own final counts
         procs.stop("supervisor")
         rc, out = procs.stop("recorder", timeout=60)
         if rc != 0:
@@ -298,6 +302,11 @@ def execute(spec: RunSpec, on_progress: Callable[[Progress], None] | None = None
         info_file = spec.bag.parent / f".{spec.bag.name}.run.yaml"
         if info_file.exists():
             info_file.unlink()
+
+
+def _last_json(text: str) -> dict[str, Any]:
+    lines = [ln for ln in (text or "").strip().splitlines() if ln.startswith("{")]
+    return json.loads(lines[-1]) if lines else {}
 
 
 def progress_line(pr: Progress, width: int = 30) -> str:

@@ -191,10 +191,17 @@ class Supervisor:
         return []
 
     def stale(self, now: float, stamp: int) -> list[Event]:
-        """Trip when every sensor has been silent (wall clock) for silence_trip_s."""
+        """Trip when every sensor has been silent (wall clock) for silence_trip_s while
+        setpoints kept arriving (a bench that stopped answering a road that goes on)."""
         sensors = [self.last_seen[k] for k in ("feedback", "accel", "displacement")
                    if k in self.last_seen]  # fmt: skip
-        if sensors and now - max(sensors) > self.limits.silence_trip_s:
+        sp = self.last_seen.get("setpoint")
+        if (
+            sensors
+            and sp is not None
+            and sp - max(sensors) > self.limits.silence_trip_s
+            and now - max(sensors) > self.limits.silence_trip_s
+        ):
             return self._trip(
                 "sensors_silent", f"no sensor sample for {now - max(sensors):.3f} s", stamp
             )

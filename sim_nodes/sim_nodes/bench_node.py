@@ -16,6 +16,7 @@ Modes (parameter ``mode``):
 
 from __future__ import annotations
 
+import json
 import signal
 import sys
 import threading
@@ -203,6 +204,7 @@ def main(argv: list[str] | None = None) -> int:
         if runner is not None:
             runner.join(timeout=2.0)
         node.publish_status()  # the final sample count, for the recorder's integrity check
+        print(json.dumps({"samples": node.steps}), flush=True)
         time.sleep(0.2)
         return 0
     finally:

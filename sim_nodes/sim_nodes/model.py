@@ -171,6 +171,9 @@ class Bench:
         self.out = np.zeros(kernel.N_OUT)
         self.r_prev = 0.0
         self.rd_prev = 0.0
+        # load the compiled kernel now (from numba's cache), not on the first setpoint
+        kernel.step_once(self.kind, self.p, self.v, self.y.copy(), self.k.copy(), 0.0, 0.0,
+                         0.0, 0.0, self.dt, self.out.copy())  # fmt: skip
 
     def step(self, w_m: float, w_dot_mps: float) -> BenchSample:
         """Advance to the next sample with setpoint (w, w_dot); returns its outputs."""

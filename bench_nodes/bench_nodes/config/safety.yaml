@@ -18,6 +18,8 @@ travel_trip_m: 0.115
 rod_offset_m: 0.050
 tyre_unload_warn_m: 0.030
 tyre_unload_trip_m: 0.040
-stale_trip_s: 0.100               # a sensor this far behind the setpoints (sample time) trips
-silence_trip_s: 1.0               # no sensor sample at all for this long (wall clock) trips
+stale_trip_s: 0.500               # a sensor this far behind the setpoints (sample time), and
+                                  # silent as long (wall clock), trips
+silence_trip_s: 1.0               # no sensor sample for this long (wall clock) while setpoints
+                                  # still arrive trips
 saturation_action: trip           # trip | warn, for any saturated sensor sample
