@@ -209,7 +209,20 @@ def test_malformed_envelope_yaml(tmp_path: Path) -> None:
     assert len(r.stderr.strip().splitlines()) == 1
 
 
-@pytest.mark.parametrize("argv", [[], ["road"], ["road", "check"], ["road", "generate"]])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        [],
+        ["road"],
+        ["road", "check"],
+        ["road", "generate"],
+        ["simulate"],
+        ["run"],
+        ["campaign"],
+        ["bag"],
+        ["bag", "recover"],
+    ],
+)
 def test_every_subcommand_has_help(argv: list[str]) -> None:
     r = run(*argv, "--help")
     assert r.returncode == 0 and "usage: vbench" in r.stdout

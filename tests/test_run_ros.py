@@ -61,6 +61,14 @@ def test_accelerated_run_is_complete_and_opens_in_rosbags_and_rerun(
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert meta["version"] == 9 and meta["storage_identifier"] == "mcap"
     assert meta["custom_data"]["outcome"] == "completed"
+    from mcap.reader import make_reader
+
+    with open(bag / "acc_0.mcap", "rb") as fh:
+        first = next(m.log_time for _, _, m in make_reader(fh).iter_messages(
+            topics=[contract.ACCELEROMETER.name]))  # fmt: skip
+    startup_s = (first - int(meta["custom_data"]["start_ns"])) * 1e-9
+    print(f"startup to the first recorded sample: {startup_s:.2f} s")
+    assert startup_s < 5.0
     assert "bore_diameter_m: 0.080" in meta["custom_data"]["suspension_yaml"]
 
     # an independent reader: rosbags reads every message; values are what the bench sent
@@ -174,9 +182,9 @@ def test_sigkill_of_the_recorder_then_recover(
     procs.start([str(BIN / "vbench-sim-bench"), "--ros-args", "--params-file",
                  f"{params}/sim_bench.yaml"], ros_env)  # fmt: skip
     road = procs.start([str(BIN / "vbench-road-node"), "--ros-args", "--params-file",
-                        f"{params}/road_node.yaml", "-p", "duration_s:=40.0", "-p",
+                        f"{params}/road_node.yaml", "-p", "duration_s:=90.0", "-p",
                         "speed_kmh:=15.0", "-p", "min_subscribers:=2"], ros_env)  # fmt: skip
-    time.sleep(20)
+    time.sleep(60)
     t_kill = time.time_ns()
     os.kill(rec.pid, signal.SIGKILL)
     rec.wait(timeout=10)
@@ -199,7 +207,7 @@ def test_sigkill_of_the_recorder_then_recover(
             m = reader.deserialize(raw, conn.msgtype)
             stamps.append(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec)
     st = np.array(stamps)
-    assert st.size > 10_000 and np.all(np.diff(st) == 1_000_000)
+    assert st.size > 50_000 and np.all(np.diff(st) == 1_000_000)
     lost_s = (t_kill - st[-1]) * 1e-9
     print(f"recovered {st.size} setpoints; the last one {lost_s:.3f} s before the kill")
     assert lost_s < 0.25

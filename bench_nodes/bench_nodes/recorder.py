@@ -16,25 +16,22 @@ Exit code: 0 after a clean close, 2 for bad parameters or a bag that exists.
 from __future__ import annotations
 
 import json
-import signal
 import socket
 import sys
 import threading
 import time
 from pathlib import Path
 
-import rclpy
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
-from rclpy.signals import SignalHandlerOptions
 
 from bench_nodes import contract
 from bench_nodes.bag import BagWriter, stamp_ns
 from bench_nodes.errors import VbenchError
 from bench_nodes.integrity import StampTracker, verdict
+from bench_nodes.spinning import run_node
 
 STREAMS = (
     contract.ACTUATOR_SETPOINT,
@@ -195,29 +192,12 @@ class RecorderNode(Node):
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point: ``vbench-recorder --ros-args -p bag:=bags/run1 -p run_info_file:=run.yaml``."""
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    stop = threading.Event()
-    signal.signal(signal.SIGINT, lambda *_: stop.set())
-    signal.signal(signal.SIGTERM, lambda *_: stop.set())
-    node: RecorderNode | None = None
-    try:
-        try:
-            node = RecorderNode()
-        except VbenchError as exc:
-            print(f"vbench_recorder: {exc}", file=sys.stderr)
-            return 2
-        executor = EventsExecutor()
-        executor.add_node(node)
-        while not stop.is_set():
-            executor.spin_once(timeout_sec=0.05)
-        summary = node.close()
-        print(json.dumps(summary), flush=True)
+
+    def finish(node: RecorderNode) -> int:
+        print(json.dumps(node.close()), flush=True)
         return 0
-    finally:
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+
+    return run_node(RecorderNode, "vbench_recorder", finish=finish, argv=argv)
 
 
 if __name__ == "__main__":

@@ -217,7 +217,7 @@ def execute(spec: RunSpec, on_progress: Callable[[Progress], None] | None = None
             "vbench-supervisor",
             _params(
                 "supervisor",
-                {"limits_file": spec.safety_file, "paced": spec.realtime or spec.hardware},
+                {"limits_file": spec.safety_file, "paced": spec.hardware},
             ),
         )
         subscribers = 2

@@ -81,7 +81,10 @@ class Supervisor:
     """Graded checks with a latched trip."""
 
     limits: Limits
-    paced: bool = True  # real time: sample-clock staleness applies; accelerated: silence only
+    # Staleness is enforced on the real bench (paced). A simulated bench is a process on a
+    # shared machine that may pause; its loss is caught by the recorder's counts instead, and a
+    # dead one by the road node's feedback timeout in lockstep.
+    paced: bool = True
     tripped: Event | None = None
     warnings: dict[str, Event] = field(default_factory=dict)
     last_seen: dict[str, float] = field(default_factory=dict)
@@ -193,6 +196,8 @@ class Supervisor:
     def stale(self, now: float, stamp: int) -> list[Event]:
         """Trip when every sensor has been silent (wall clock) for silence_trip_s while
         setpoints kept arriving (a bench that stopped answering a road that goes on)."""
+        if not self.paced:
+            return []
         sensors = [self.last_seen[k] for k in ("feedback", "accel", "displacement")
                    if k in self.last_seen]  # fmt: skip
         sp = self.last_seen.get("setpoint")

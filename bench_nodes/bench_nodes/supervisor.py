@@ -12,23 +12,19 @@ Wiring only; the checks are :mod:`bench_nodes.safety`.
 from __future__ import annotations
 
 import math
-import signal
 import sys
 import threading
 import time
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
-from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
 from bench_nodes import contract
-from bench_nodes.errors import VbenchError
 from bench_nodes.safety import Event, Supervisor, load_limits
+from bench_nodes.spinning import run_node
 
 RESET_SERVICE = "/vbench/safety/reset"
 RUNNING_STATES = {"ramp_in", "run", "ramp_out", "stopping"}
@@ -171,28 +167,12 @@ class SupervisorNode(Node):
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point: ``vbench-supervisor --ros-args -p limits_file:=safety.yaml``."""
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    stop = threading.Event()
-    signal.signal(signal.SIGINT, lambda *_: stop.set())
-    signal.signal(signal.SIGTERM, lambda *_: stop.set())
-    node: SupervisorNode | None = None
-    try:
-        try:
-            node = SupervisorNode()
-        except VbenchError as exc:
-            print(f"vbench_supervisor: {exc}", file=sys.stderr)
-            return 2
-        executor = EventsExecutor()
-        executor.add_node(node)
-        while not stop.is_set():
-            executor.spin_once(timeout_sec=0.05)
+
+    def finish(node: SupervisorNode) -> int:
         node.publish_status()
         return 0
-    finally:
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+
+    return run_node(SupervisorNode, "vbench_supervisor", finish=finish, argv=argv)
 
 
 if __name__ == "__main__":

@@ -2,3 +2,5 @@
 vbench_supervisor:
   ros__parameters:
     limits_file: ""         # "" = the shipped bench_nodes/config/safety.yaml
+    paced: true             # the real bench: stale sensors trip; `vbench run` sets false for the
+                            # simulated bench (its loss is caught by the recorder's counts)

@@ -17,20 +17,17 @@ Modes (parameter ``mode``):
 from __future__ import annotations
 
 import json
-import signal
 import sys
 import threading
 import time
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
-from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import Imu, JointState
 
 from bench_nodes import contract
 from bench_nodes.errors import VbenchError
+from bench_nodes.spinning import run_node
 from sim_nodes import kernel
 from sim_nodes.model import Bench, BenchSample
 from sim_nodes.sensors import load_sensors
@@ -180,39 +177,23 @@ class BenchNode(Node):
 def main(argv: list[str] | None = None) -> int:
     """Entry point: ``vbench-sim-bench --ros-args --params-file ros_ws/params/sim_bench.yaml``.
 
-    SIGINT and SIGTERM end it cleanly (exit 0).
+    SIGINT and SIGTERM end it cleanly (exit 0) after it reports its final sample count.
     """
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    node: BenchNode | None = None
-    stop = threading.Event()
-    signal.signal(signal.SIGINT, lambda *_: stop.set())
-    signal.signal(signal.SIGTERM, lambda *_: stop.set())
-    try:
-        try:
-            node = BenchNode()
-        except VbenchError as exc:
-            print(f"vbench_sim_bench: {exc}", file=sys.stderr)
-            return 2
-        executor = EventsExecutor()
-        executor.add_node(node)
-        runner = None
-        if node.mode == "free_running":
-            runner = threading.Thread(target=node.free_run, args=(stop,), daemon=True)
-            runner.start()
-        while not stop.is_set():
-            executor.spin_once(timeout_sec=0.1)
-        if runner is not None:
-            runner.join(timeout=2.0)
+
+    def start(node: BenchNode, stop: threading.Event) -> threading.Thread | None:
+        if node.mode != "free_running":
+            return None
+        t = threading.Thread(target=node.free_run, args=(stop,), daemon=True)
+        t.start()
+        return t
+
+    def finish(node: BenchNode) -> int:
         node.publish_status()  # the final sample count, for the recorder's integrity check
         print(json.dumps({"samples": node.steps}), flush=True)
         time.sleep(0.2)
         return 0
-    finally:
-        stop.set()
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+
+    return run_node(BenchNode, "vbench_sim_bench", start=start, finish=finish, argv=argv)
 
 
 if __name__ == "__main__":

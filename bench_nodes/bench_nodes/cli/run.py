@@ -115,6 +115,7 @@ def prepare(args: argparse.Namespace, suspension: str, bag: Path, spec: Any) -> 
         "tyre_damping_n_s_per_m": repr(veh.tyre_damping_n_s_per_m),
         "software": git_describe(),
         "start_time": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "start_ns": str(time.time_ns()),
         "mode": "hardware"
         if args.hardware
         else ("sim realtime" if args.realtime else "sim accelerated lockstep"),
