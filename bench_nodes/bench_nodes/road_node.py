@@ -66,6 +66,7 @@ class RoadNode(Node):
                 ("subscriber_timeout_s", 30.0),
                 ("flow_window", 0),
                 ("recorder_lead", 5000),
+                ("wait_recorder", False),
             ],
         )
         v = {param.name: param.value for param in p}
@@ -85,6 +86,8 @@ class RoadNode(Node):
         self.flow_window = int(v["flow_window"])
         self.recorder_lead = int(v["recorder_lead"])
         self.recorder_count: int | None = None
+        self.wait_recorder = bool(v["wait_recorder"])
+        self.recorder_ready = False
         if self.flow_window < 0:
             raise VbenchError(f"flow_window must be >= 0, got {self.flow_window}")
         self.min_subscribers = int(v["min_subscribers"])
@@ -117,11 +120,12 @@ class RoadNode(Node):
         )
         self.create_service(Trigger, contract.ROAD_STOP_SERVICE, self._on_stop)
         self.fb_sub = None
-        if self.flow_window:
+        if self.flow_window or self.wait_recorder:
             self.create_subscription(
                 DiagnosticArray, contract.STATUS.name, self._on_status,
                 contract.qos_profile(contract.STATUS.qos),
             )  # fmt: skip
+        if self.flow_window:
             self.fb_sub = self.create_subscription(
                 JointState, contract.ACTUATOR_FEEDBACK.name, self._on_feedback,
                 contract.qos_profile(contract.ACTUATOR_FEEDBACK.qos),
@@ -136,6 +140,9 @@ class RoadNode(Node):
     def _on_status(self, msg: DiagnosticArray) -> None:
         for st in msg.status:
             if st.name == "vbench_recorder":
+                pubs = [int(kv.value) for kv in st.values if kv.key.startswith("publishers:")]
+                # the recorder has discovered every stream publisher (ours and the bench's)
+                self.recorder_ready = bool(pubs) and min(pubs) >= 1
                 counts = [int(kv.value) for kv in st.values if kv.key.startswith("received:")]
                 if counts:
                     with self._fb:
@@ -171,8 +178,10 @@ class RoadNode(Node):
     def wait_for_subscribers(self) -> bool:
         """Block until ``min_subscribers`` match the setpoint topic (or the timeout)."""
         deadline = time.monotonic() + self.subscriber_timeout_s
-        while self.pub.get_subscription_count() < self.min_subscribers or (
-            self.fb_sub is not None and self.fb_sub.get_publisher_count() < 1
+        while (
+            self.pub.get_subscription_count() < self.min_subscribers
+            or (self.fb_sub is not None and self.fb_sub.get_publisher_count() < 1)
+            or (self.wait_recorder and not self.recorder_ready)
         ):
             if time.monotonic() > deadline:
                 return False

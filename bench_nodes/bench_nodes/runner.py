@@ -239,20 +239,10 @@ def execute(spec: RunSpec, on_progress: Callable[[Progress], None] | None = None
                     raise VbenchError("no hardware bench publishing actuator feedback within 30 s")
                 time.sleep(0.1)
             subscribers = 3
-        # the recorder must see every sensor publisher before the first sample is sent:
-        # anything published before discovery completes is lost (VOLATILE durability)
-        deadline = time.monotonic() + 30
-        bench_topics = (contract.ACTUATOR_FEEDBACK.name, contract.ACCELEROMETER.name,
-                        contract.DISPLACEMENT.name)  # fmt: skip
-        while not all(watcher.progress.publishers.get(t, 0) >= 1 for t in bench_topics):
-            for name in ("recorder", "supervisor", "bench"):
-                p = procs.procs.get(name)
-                if p is not None and p.poll() is not None:
-                    raise VbenchError(f"{name} node ended early: {procs.log_tail(name)}")
-            if time.monotonic() > deadline:
-                raise VbenchError("the recorder did not discover the bench's topics within 30 s")
-            time.sleep(0.05)
-        road_params = dict(spec.road_params, min_subscribers=subscribers,
+        # the recorder must see every stream publisher before the first sample is sent
+        # (anything published before discovery is lost under VOLATILE durability): the road
+        # node waits for the recorder's word (wait_recorder), so it can start at once
+        road_params = dict(spec.road_params, wait_recorder=True, min_subscribers=subscribers,
                            envelope_file=spec.envelope_file,
                            flow_window=0 if spec.realtime else spec.flow_window)  # fmt: skip
         road = procs.start("road", "vbench-road-node", _params("road_node", road_params))

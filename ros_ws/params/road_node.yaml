@@ -19,3 +19,6 @@ vbench_road:
     rate: 1.0                # 1.0 = real time
     min_subscribers: 1
     subscriber_timeout_s: 30.0
+    flow_window: 0           # > 0: accelerated lockstep, at most this many samples ahead of feedback
+    recorder_lead: 5000      # lockstep: at most this many samples ahead of the recorder
+    wait_recorder: false     # true: wait until the recorder has discovered every stream publisher
