@@ -13,7 +13,6 @@ band at 15 km/h), so that sensor noise is not differentiated into the load.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -96,8 +95,3 @@ def from_sensors(
     s = w.slice
     load = tyre_load_from_rod(rod_m[s], fs_hz, k_t, c_t)
     return RunMetrics(rms(accel_z[s]), rms(wire_m[s]), rms(load))
-
-
-def improvement(baseline: float, value: float) -> float:
-    """Promotion rate as in Table 9: (baseline - value) / baseline."""
-    return (baseline - value) / baseline if baseline and math.isfinite(baseline) else math.nan

@@ -86,7 +86,7 @@ class Player:
         self.m_out = ramp_samples(ramp_out_s, fs, "ramp-out")
         self.m_stop = ramp_samples(stop_ramp_s, fs, "stop ramp")
         self.m_estop = ramp_samples(estop_ramp_s, fs, "e-stop ramp")
-        self.w_nom, self.wd_nom, self.road_idx = played(profile, ramp_in_s, ramp_out_s)
+        self.w_nom, self.wd_nom, _ = played(profile, ramp_in_s, ramp_out_s)
         self.total = self.w_nom.size
         self.k = 0
         self.state: State = "idle"

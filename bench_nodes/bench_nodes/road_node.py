@@ -224,13 +224,19 @@ class RoadNode(Node):
             if not answered:
                 self.trip(f"no feedback from the bench for 5 s at sample {k}")
                 break  # taper out on the sample clock
-            with self._lock:
-                s = self.player.next()
-            if s is None:
+            if not self._send_next():
                 return
-            self._publish(s)
             k += 1
         self._play_paced()
+
+    def _send_next(self) -> bool:
+        """Publish the player's next sample; False when the run is over."""
+        with self._lock:
+            s = self.player.next()
+        if s is None:
+            return False
+        self._publish(s)
+        return True
 
     def _play_paced(self) -> None:
         """Publish the rest of the run on the sample clock."""
@@ -240,11 +246,8 @@ class RoadNode(Node):
         while True:
             due = int((time.monotonic_ns() - start) / ns_per_sample) + 1
             while k < due:
-                with self._lock:
-                    s = self.player.next()
-                if s is None:
+                if not self._send_next():
                     return
-                self._publish(s)
                 k += 1
             time.sleep(max(0.0, (start + k * ns_per_sample - time.monotonic_ns()) * 1e-9))
 
