@@ -10,7 +10,7 @@ from bench_nodes import contract
 
 
 def test_every_topic_type_imports_and_is_a_common_interface() -> None:
-    allowed = {"sensor_msgs", "std_msgs", "diagnostic_msgs"}
+    allowed = {"sensor_msgs", "std_msgs", "diagnostic_msgs", "builtin_interfaces"}
     for t in contract.TOPICS:
         cls = contract.msg_class(t)
         assert t.msg_type.split("/")[0] in allowed

@@ -139,10 +139,10 @@ def test_run_refuses_an_existing_bag_and_an_infeasible_road(
 def test_limit_trip_ramps_down_smoothly_and_is_recorded(
     ros_env: dict[str, str], tmp_path: Path
 ) -> None:
-    """Real time, a travel limit that the road exceeds: the trip begins the ramp-down after the
-    offending sample, the actuator returns to 0 smoothly, and the bag holds the cause. The
-    latency in sample time is printed: 2-3 samples on an idle machine, but 38 and 229 in two CI
-    runs (the supervisor falls behind under load), so the 10 ms bar is not asserted: open."""
+    """Real time, a travel limit that the road exceeds: the ramp-down begins within
+    SAFETY_GATE_SAMPLES (8 ms) of sample time after the offending sample, however loaded the
+    machine (the road node is gated by the supervisor's SAFETY_CHECKED), the actuator returns to
+    0 smoothly, and the bag holds the cause."""
     limits = yaml.safe_load((REPO / "bench_nodes/bench_nodes/config/safety.yaml").read_text())
     limits.update(travel_warn_m=0.010, travel_trip_m=0.020)  # exceeded seconds into the run
     lim = tmp_path / "tight.yaml"
@@ -165,11 +165,54 @@ def test_limit_trip_ramps_down_smoothly_and_is_recorded(
     disp = bag.fields[contract.DISPLACEMENT.name]["position"][:, 0]
     k_trip = int(np.nonzero(np.abs(disp - 0.125) > 0.020)[0][0])
     print(f"trip at sample {k_trip}, ramp-down from sample {k_ramp}")
-    assert k_ramp > k_trip
+    assert k_trip < k_ramp <= k_trip + contract.SAFETY_GATE_SAMPLES
     assert pos[-1] == 0.0 and pos.size == k_ramp + 500
     assert np.max(np.abs(np.diff(pos))) < 1e-3
     assert np.all(np.diff(sp) == 1_000_000)
     assert bag.run["outcome"] == "tripped"
+
+
+def test_estop_mid_run_ramps_down_within_the_gate(
+    procs: Processes, ros_env: dict[str, str], tmp_path: Path
+) -> None:
+    """An operator's e-stop (another process) during an accelerated run: the road tapers out
+    over the e-stop ramp from at most SAFETY_GATE_SAMPLES after the sample that the safety
+    chain had reached when it saw the e-stop (the supervisor's trip stamp, from the bag), and
+    the outcome is 'tripped' with cause e-stop."""
+    from rosbags.highlevel import AnyReader
+
+    probe = procs.start([sys.executable, str(REPO / "tests/ros_probe.py"), "--topic",
+                         f"{contract.ACTUATOR_SETPOINT.name}:joint", "--expect", "100000",
+                         "--out", str(tmp_path / "probe.npz"), "--estop-after", "6000",
+                         "--idle-timeout", "3"], ros_env)  # fmt: skip
+    r = _run(ros_env, "--suspension", "hp_original", *ROAD, "--duration-s", "12", "--seed", "2",
+             "--out", str(tmp_path), "--name", "estop", "--json")  # fmt: skip
+    probe.wait(timeout=30)
+    assert r.returncode == 4, r.stderr[-2000:]
+    s = json.loads(r.stdout)
+    assert s["outcome"] == "tripped" and "e-stop" in s["outcome_reason"], s["outcome_reason"]
+    from analysis.bagread import load
+
+    bag = load(tmp_path / "estop")
+    sp = bag.stamps[contract.ACTUATOR_SETPOINT.name]
+    pos = bag.fields[contract.ACTUATOR_SETPOINT.name]["position"][:, 0]
+    spec = make_spec(road_class="D", speed_kmh=15, duration_s=12, highpass_hz=0.1)
+    w_nom, _, _ = played(generate(spec, 1000, 2), 2.0, 2.0)
+    k_ramp = int(np.nonzero(pos != w_nom[: pos.size])[0][0])
+    stamps = []
+    with AnyReader([tmp_path / "estop"]) as rd:
+        conns = [c for c in rd.connections if c.topic == contract.STATUS.name]
+        for c, _, raw in rd.messages(connections=conns):
+            for st in rd.deserialize(raw, c.msgtype).status:
+                kv = {x.key: x.value for x in st.values}
+                if st.name == "vbench_supervisor" and kv.get("trip_stamp_ns"):
+                    stamps.append(int(kv["trip_stamp_ns"]))
+    k_press = (stamps[0] - int(sp[0])) // 1_000_000
+    print(f"e-stop seen by the supervisor at sample {k_press}, ramp-down from sample {k_ramp}")
+    assert 5999 <= k_press < k_ramp <= k_press + contract.SAFETY_GATE_SAMPLES
+    assert pos.size == k_ramp + 500 and pos[-1] == 0.0  # the 0.5 s e-stop taper, to rest
+    assert np.max(np.abs(np.diff(pos))) < 1e-3
+    assert np.all(np.diff(sp) == 1_000_000)
 
 
 @pytest.mark.slow

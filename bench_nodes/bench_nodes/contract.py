@@ -117,6 +117,22 @@ ESTOP = Topic(
     "data=true trips the bench at once (latched)",
 )
 
+SAFETY_ACK_EVERY = 2
+"""The supervisor answers on SAFETY_CHECKED every this many samples (at most)."""
+SAFETY_GATE_SAMPLES = 8
+"""A gated road node runs at most this many samples ahead of SAFETY_CHECKED: the bound, in
+samples of sample time, on the delay from an offending sample to the start of the ramp-down."""
+
+SAFETY_CHECKED = Topic(
+    "/vbench/safety/checked",
+    "builtin_interfaces/msg/Time",
+    SAMPLE_RATE_HZ / SAFETY_ACK_EVERY,
+    FRAME_BENCH,
+    STREAM_QOS,
+    "sec, nanosec: the sample stamp up to which every stream passed the safety checks "
+    f"(every {SAFETY_ACK_EVERY} samples; silent once tripped): the road node's safety gate",
+)
+
 TOPICS: tuple[Topic, ...] = (
     ACTUATOR_SETPOINT,
     ACTUATOR_FEEDBACK,
@@ -124,6 +140,7 @@ TOPICS: tuple[Topic, ...] = (
     DISPLACEMENT,
     STATUS,
     ESTOP,
+    SAFETY_CHECKED,
 )
 
 ROAD_STOP_SERVICE = "/vbench/road/stop"

@@ -8,6 +8,15 @@ Wiring only; the road, pre-flight, playback and guard logic live in pure modules
 - ``contract.ESTOP`` (true) and SIGINT/SIGTERM taper out (e-stop ramp / stop ramp);
 - the ``contract.ROAD_STOP_SERVICE`` Trigger service tapers out over the stop ramp.
 
+Answers and the safety gate: ``answer_topic`` is ``feedback`` (the bench's
+``ACTUATOR_FEEDBACK``) or ``safety`` (the supervisor's ``SAFETY_CHECKED``: every stream checked
+up to that stamp). With ``flow_window`` > 0 the run is accelerated: a sample is sent only while
+fewer than ``flow_window`` samples await their answer. With ``gate_window`` > 0 a paced run
+waits the same way. Gated on ``safety``, a limit exceeded at sample j stops the answers at j,
+so the road sends at most ``window`` - 1 further samples before the e-stop ramp: the ramp-down
+begins within ``window`` samples of sample time whatever the processes' latencies. Once a
+trip is latched the taper never waits.
+
 Exit code: 0 completed, 3 stopped, 4 tripped (e-stop or envelope guard), 2 bad parameters or a
 road that fails pre-flight.
 """
@@ -30,13 +39,14 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
-from bench_nodes import contract
+from bench_nodes import cdr, contract
 from bench_nodes.envelope import EnvelopeGuard, load_envelope, require
 from bench_nodes.errors import VbenchError
 from bench_nodes.playback import Player, Sample
 from bench_nodes.road import generate, make_spec
 
 EXIT_COMPLETED, EXIT_BAD_INPUT, EXIT_STOPPED, EXIT_TRIPPED = 0, 2, 3, 4
+ANSWER_TIMEOUT_S = 5.0
 
 
 class RoadNode(Node):
@@ -67,6 +77,8 @@ class RoadNode(Node):
                 ("flow_window", 0),
                 ("recorder_lead", 5000),
                 ("wait_recorder", False),
+                ("answer_topic", "feedback"),
+                ("gate_window", 0),
             ],
         )
         v = {param.name: param.value for param in p}
@@ -87,9 +99,16 @@ class RoadNode(Node):
         self.recorder_lead = int(v["recorder_lead"])
         self.recorder_count: int | None = None
         self.wait_recorder = bool(v["wait_recorder"])
-        self.recorder_ready = False
-        if self.flow_window < 0:
-            raise VbenchError(f"flow_window must be >= 0, got {self.flow_window}")
+        self.ready: dict[str, bool] = {}  # node name: it has discovered every stream publisher
+        self.gate_window = int(v["gate_window"])
+        for key in ("flow_window", "gate_window"):
+            if int(v[key]) < 0:
+                raise VbenchError(f"{key} must be >= 0, got {v[key]}")
+        answers = {"feedback": contract.ACTUATOR_FEEDBACK, "safety": contract.SAFETY_CHECKED}
+        if v["answer_topic"] not in answers:
+            raise VbenchError(f"answer_topic must be one of {', '.join(answers)}, got "
+                              f"{v['answer_topic']!r}")  # fmt: skip
+        self.window = self.flow_window or self.gate_window
         self.min_subscribers = int(v["min_subscribers"])
         self.subscriber_timeout_s = float(v["subscriber_timeout_s"])
         env = load_envelope(v["envelope_file"] or None)
@@ -120,16 +139,23 @@ class RoadNode(Node):
         )
         self.create_service(Trigger, contract.ROAD_STOP_SERVICE, self._on_stop)
         self.fb_sub = None
-        if self.flow_window or self.wait_recorder:
+        self.wait_for = (["vbench_recorder"] if self.wait_recorder else []) + (
+            ["vbench_supervisor"] if self.window and v["answer_topic"] == "safety" else []
+        )  # the gate's answers need a supervisor that sees every stream from the first sample
+        if self.flow_window or self.wait_for:
             self.create_subscription(
                 DiagnosticArray, contract.STATUS.name, self._on_status,
                 contract.qos_profile(contract.STATUS.qos),
             )  # fmt: skip
-        if self.flow_window:
+        if self.window:
+            topic = answers[v["answer_topic"]]
             self.fb_sub = self.create_subscription(
-                JointState, contract.ACTUATOR_FEEDBACK.name, self._on_feedback,
-                contract.qos_profile(contract.ACTUATOR_FEEDBACK.qos),
+                contract.msg_class(topic), topic.name, self._on_answer,
+                contract.qos_profile(topic.qos), raw=True,
             )  # fmt: skip
+        self.codec = cdr.JointStateCodec(
+            contract.ACTUATOR_SETPOINT.frame_id, [contract.ACTUATOR_JOINT], 1, 1, 0
+        )  # pre-encoded setpoints: a message object costs more than the rest of a sample
         self.create_timer(1.0 / contract.STATUS.rate_hz, self.publish_status)
         self.get_logger().info(
             f"{spec.label()}, seed {v['seed']}, {spec.method}: {self.player.total} samples "
@@ -139,20 +165,20 @@ class RoadNode(Node):
 
     def _on_status(self, msg: DiagnosticArray) -> None:
         for st in msg.status:
-            if st.name == "vbench_recorder":
+            if st.name in ("vbench_recorder", "vbench_supervisor"):
                 pubs = [int(kv.value) for kv in st.values if kv.key.startswith("publishers:")]
-                # the recorder has discovered every stream publisher (ours and the bench's)
-                self.recorder_ready = bool(pubs) and min(pubs) >= 1
+                # it has discovered every stream publisher (ours and the bench's)
+                self.ready[st.name] = bool(pubs) and min(pubs) >= 1
+            if st.name == "vbench_recorder":
                 counts = [int(kv.value) for kv in st.values if kv.key.startswith("received:")]
                 if counts:
                     with self._fb:
                         self.recorder_count = min(counts)
                         self._fb.notify()
 
-    def _on_feedback(self, msg: JointState) -> None:
-        # the sample index the bench has answered, from the stamp: a lost message costs nothing
-        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        k = (stamp - self.t0_ns) * self.fs // 1_000_000_000
+    def _on_answer(self, data: bytes) -> None:
+        # the sample index answered, from the stamp: a lost message costs nothing
+        k = (cdr.stamp_ns(data) - self.t0_ns) * self.fs // 1_000_000_000
         with self._fb:
             self.feedback_count = max(self.feedback_count, k + 1)
             self._fb.notify()
@@ -174,6 +200,8 @@ class RoadNode(Node):
                 self.tripped = reason
                 self.get_logger().error(f"trip: {reason}; tapering out")
             self.player.request_stop(reason, emergency=True)
+        with self._fb:
+            self._fb.notify()  # a gated send waiting for an answer goes on with the taper
 
     def wait_for_subscribers(self) -> bool:
         """Block until ``min_subscribers`` match the setpoint topic (or the timeout)."""
@@ -181,7 +209,7 @@ class RoadNode(Node):
         while (
             self.pub.get_subscription_count() < self.min_subscribers
             or (self.fb_sub is not None and self.fb_sub.get_publisher_count() < 1)
-            or (self.wait_recorder and not self.recorder_ready)
+            or not all(self.ready.get(n, False) for n in self.wait_for)
         ):
             if time.monotonic() > deadline:
                 return False
@@ -195,39 +223,40 @@ class RoadNode(Node):
             self.guard_acted += 1
             if self.tripped is None:
                 self.trip(f"envelope guard at sample {s.k} (w={s.w_m:.4f} m)")
-        msg = JointState()
         stamp = contract.stamp_ns(self.t0_ns, s.k, self.fs)
-        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
-        msg.header.frame_id = contract.ACTUATOR_SETPOINT.frame_id
-        msg.name = [contract.ACTUATOR_JOINT]
-        msg.position = [w]
-        msg.velocity = [wd]
-        self.pub.publish(msg)
+        self.pub.publish(self.codec.encode(*divmod(stamp, 1_000_000_000), (w,), (wd,)))
         self.sent += 1
+
+    def _may_send(self, k: int) -> bool:
+        """Whether sample ``k`` may go out now (called under ``self._fb``)."""
+        if self.tripped is not None:
+            return True  # a taper to neutral never waits
+        if self.window and self.feedback_count < k - self.window + 1:
+            return False
+        rec = self.recorder_count
+        return not self.flow_window or rec is None or k - rec < self.recorder_lead
+
+    def _wait_turn(self) -> bool:
+        """Block until the next sample may be sent; False (and a trip) after 5 s without an
+        answer."""
+        if not self.window:
+            return True
+        k = self.player.k
+        with self._fb:
+            if self._fb.wait_for(lambda: self._may_send(k), timeout=ANSWER_TIMEOUT_S):
+                return True
+        self.trip(f"no answer on the {self.fb_sub.topic_name} for {ANSWER_TIMEOUT_S:g} s "
+                  f"at sample {k}")  # fmt: skip
+        return False
 
     def play(self) -> None:
         """Publish every sample: paced by the sample clock (scaled by ``rate``) with catch-up,
-        or, with ``flow_window`` > 0 (accelerated lockstep), as fast as the bench answers, with
-        at most ``flow_window`` samples awaiting their feedback."""
+        or, with ``flow_window`` > 0 (accelerated lockstep), as fast as the answers come."""
         self.t0_ns = self.get_clock().now().nanoseconds
-        k = 0
-        while self.flow_window:
-
-            def ready(k: int = k) -> bool:
-                rec = self.recorder_count
-                return self.feedback_count >= k - self.flow_window + 1 and (
-                    rec is None or k - rec < self.recorder_lead
-                )
-
-            with self._fb:
-                answered = self._fb.wait_for(ready, timeout=5.0)
-            if not answered:
-                self.trip(f"no feedback from the bench for 5 s at sample {k}")
-                break  # taper out on the sample clock
+        while self.flow_window and self._wait_turn():
             if not self._send_next():
                 return
-            k += 1
-        self._play_paced()
+        self._play_paced()  # the run, or the taper after a timeout
 
     def _send_next(self) -> bool:
         """Publish the player's next sample; False when the run is over."""
@@ -239,13 +268,15 @@ class RoadNode(Node):
         return True
 
     def _play_paced(self) -> None:
-        """Publish the rest of the run on the sample clock."""
+        """Publish the rest of the run on the sample clock (gated by ``gate_window``)."""
         start = time.monotonic_ns()
         ns_per_sample = 1e9 / (self.fs * self.rate)
         k = 0
         while True:
             due = int((time.monotonic_ns() - start) / ns_per_sample) + 1
             while k < due:
+                if self.gate_window and self.tripped is None:
+                    self._wait_turn()
                 if not self._send_next():
                     return
                 k += 1

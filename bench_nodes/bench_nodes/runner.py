@@ -242,9 +242,15 @@ def execute(spec: RunSpec, on_progress: Callable[[Progress], None] | None = None
         # the recorder must see every stream publisher before the first sample is sent
         # (anything published before discovery is lost under VOLATILE durability): the road
         # node waits for the recorder's word (wait_recorder), so it can start at once
+        # the simulated bench answers on the setpoints' clock: the road node is gated by the
+        # supervisor's SAFETY_CHECKED, in both pacings (the trip-latency bound); the real bench
+        # cannot wait, so there a paced road is not gated
+        gate = 0 if spec.hardware else contract.SAFETY_GATE_SAMPLES
         road_params = dict(spec.road_params, wait_recorder=True, min_subscribers=subscribers,
                            envelope_file=spec.envelope_file,
-                           flow_window=0 if spec.realtime else spec.flow_window)  # fmt: skip
+                           answer_topic="feedback" if spec.hardware else "safety",
+                           flow_window=0 if spec.realtime else spec.flow_window,
+                           gate_window=gate if spec.realtime else 0)  # fmt: skip
         road = procs.start("road", "vbench-road-node", _params("road_node", road_params))
         while road.poll() is None:
             for name in ("recorder", "supervisor", "bench"):

@@ -113,6 +113,11 @@ class Supervisor:
         """An operator's e-stop: trips at once."""
         return self._trip("estop", "e-stop pressed", stamp)
 
+    def fault(self, cause: str, stamp: int) -> list[Event]:
+        """A message on a watched channel that cannot be read: trips (a blind supervisor is
+        not a safe one)."""
+        return self._trip("bad_message", cause, stamp)
+
     def setpoint(self, w: float, wd: float, stamp: int, now: float) -> list[Event]:
         """Check an actuator setpoint (m, m/s)."""
         lim = self.limits

@@ -6,7 +6,10 @@ Wiring only; the checks are :mod:`bench_nodes.safety`.
   the status topic (to know when a run is under way);
 - a trip latches ``contract.ESTOP`` true (the road node then tapers to neutral) and stays
   latched until the ``/vbench/safety/reset`` Trigger service is called;
-- publishes its status (state, trip cause, warnings, live RMS and limit margins) at 10 Hz.
+- publishes its status (state, trip cause, warnings, live RMS and limit margins) at 10 Hz;
+- answers on ``contract.SAFETY_CHECKED`` with the stamp up to which every stream passed its
+  checks (every ``contract.SAFETY_ACK_EVERY`` samples, never once tripped): a road node gated
+  on it cannot run more than its window past an offending sample.
 """
 
 from __future__ import annotations
@@ -15,14 +18,16 @@ import math
 import sys
 import threading
 import time
+from collections.abc import Callable
 
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
-from bench_nodes import contract
+from bench_nodes import cdr, contract
 from bench_nodes.safety import Event, Supervisor, load_limits
 from bench_nodes.spinning import run_node
 
@@ -51,14 +56,23 @@ class SupervisorNode(Node):
         self.status_pub = self.create_publisher(
             DiagnosticArray, contract.STATUS.name, contract.qos_profile(contract.STATUS.qos)
         )
-        self.create_subscription(
-            JointState, contract.ACTUATOR_SETPOINT.name, self._on_setpoint, qos
+        self.checked_pub = self.create_publisher(
+            Time, contract.SAFETY_CHECKED.name, contract.qos_profile(contract.SAFETY_CHECKED.qos)
         )
-        self.create_subscription(
-            JointState, contract.ACTUATOR_FEEDBACK.name, self._on_feedback, qos
-        )
-        self.create_subscription(Imu, contract.ACCELEROMETER.name, self._on_accel, qos)
-        self.create_subscription(JointState, contract.DISPLACEMENT.name, self._on_disp, qos)
+        self.acked_ns = -1
+        self.ack_ns = contract.SAFETY_ACK_EVERY * 1_000_000_000 // contract.SAMPLE_RATE_HZ
+        # raw bytes, decoded by bench_nodes.cdr: message objects cost more than the checks
+        self.subs = {}
+        for topic, cls, cb in (
+            (contract.ACTUATOR_SETPOINT, JointState, self._on_setpoint),
+            (contract.ACTUATOR_FEEDBACK, JointState, self._on_feedback),
+            (contract.ACCELEROMETER, Imu, self._on_accel),
+            (contract.DISPLACEMENT, JointState, self._on_disp),
+        ):
+            self.subs[topic.name] = self.create_subscription(
+                cls, topic.name, self._decoded(topic.name, cb), qos, raw=True
+            )
+        self.streams = ("setpoint", "feedback", "accel", "displacement")
         self.create_subscription(
             Bool, contract.ESTOP.name, self._on_estop, contract.qos_profile(contract.ESTOP.qos)
         )
@@ -79,51 +93,87 @@ class SupervisorNode(Node):
             else:
                 self.get_logger().warning(f"warning ({ev.check}): {ev.cause}")
 
-    def _on_setpoint(self, msg: JointState) -> None:
-        with self._lock:
-            wd = msg.velocity[0] if msg.velocity else 0.0
-            self._handle(self.sup.setpoint(msg.position[0], wd, _ns(msg), time.monotonic()))
+    def _decoded(self, topic: str, cb: Callable[[bytes], None]) -> Callable[[bytes], None]:
+        def on_message(data: bytes) -> None:
+            try:
+                cb(data)
+                self._answer()
+            except (cdr.CdrError, IndexError):
+                # a message the checks cannot read is a fault on a safety channel
+                stamp = cdr.stamp_ns(data) if len(data) >= 12 else time.time_ns()
+                with self._lock:
+                    self._handle(self.sup.fault(f"undecodable message on {topic}", stamp))
 
-    def _on_feedback(self, msg: JointState) -> None:
-        with self._lock:
-            v = msg.velocity[0] if msg.velocity else 0.0
-            self._handle(self.sup.feedback(msg.position[0], v, _ns(msg), time.monotonic()))
+        return on_message
 
-    def _on_accel(self, msg: Imu) -> None:
-        a = msg.linear_acceleration.z
+    def _answer(self) -> None:
+        """Publish SAFETY_CHECKED when every stream has passed a further ack interval."""
+        with self._lock:
+            if self.sup.tripped is not None:
+                return
+            last = self.sup.last_stamp
+            if len(last) < len(self.streams):
+                return
+            checked = min(last[k] for k in self.streams)
+            if checked - self.acked_ns < self.ack_ns:
+                return
+            self.acked_ns = checked
+        self.checked_pub.publish(cdr.encode_time(checked))
+
+    def _on_setpoint(self, data: bytes) -> None:
+        m = cdr.decode_joint_state(data)
+        wd = m.velocity[0] if m.velocity else 0.0
+        with self._lock:
+            self._handle(self.sup.setpoint(m.position[0], wd, m.stamp_ns, time.monotonic()))
+
+    def _on_feedback(self, data: bytes) -> None:
+        m = cdr.decode_joint_state(data)
+        v = m.velocity[0] if m.velocity else 0.0
+        with self._lock:
+            self._handle(self.sup.feedback(m.position[0], v, m.stamp_ns, time.monotonic()))
+
+    def _on_accel(self, data: bytes) -> None:
+        stamp, _, d = cdr.decode_imu(data)
+        a = d[cdr.IMU_LINEAR_ACCEL + 2]
+        sat = d[cdr.IMU_LINEAR_ACCEL + 3] == -1.0  # linear_acceleration_covariance[0]
         with self._lock:
             s = self.sums["accel"]
             s[0], s[1], s[2] = s[0] + 1, s[1] + a, s[2] + a * a
-            sat = msg.linear_acceleration_covariance[0] == -1.0
-            self._handle(self.sup.accel(a, sat, _ns(msg), time.monotonic()))
+            self._handle(self.sup.accel(a, sat, stamp, time.monotonic()))
 
-    def _on_disp(self, msg: JointState) -> None:
-        wire, rod = msg.position[0], msg.position[1]
-        flags = [*msg.effort, 0.0, 0.0]
+    def _on_disp(self, data: bytes) -> None:
+        m = cdr.decode_joint_state(data)
+        wire, rod = m.position[0], m.position[1]
+        flags = [*m.effort, 0.0, 0.0]
         with self._lock:
             s = self.sums["travel"]
             d = wire - self.sup.limits.wire_offset_m
             s[0], s[1], s[2] = s[0] + 1, s[1] + d, s[2] + d * d
             self._handle(
                 self.sup.displacement(
-                    wire, rod, flags[0] > 0.5, flags[1] > 0.5, _ns(msg), time.monotonic()
+                    wire, rod, flags[0] > 0.5, flags[1] > 0.5, m.stamp_ns, time.monotonic()
                 )
             )
 
     def _on_estop(self, msg: Bool) -> None:
         if msg.data:
             with self._lock:
-                self._handle(self.sup.estop(time.time_ns()))
+                # stamped on the sample clock: the newest setpoint seen when it was pressed
+                sp = self.sup.last_stamp.get("setpoint")
+                self._handle(self.sup.estop(sp if sp is not None else time.time_ns()))
 
     def _on_status(self, msg: DiagnosticArray) -> None:
         for st in msg.status:
             if st.name == "vbench_road":
                 state = {kv.key: kv.value for kv in st.values}.get("state", "")
                 with self._lock:
-                    self.running = state in RUNNING_STATES
-                    if not self.running:
-                        self.sup.last_seen.clear()  # sensors stop with the road: not stale
+                    was, self.running = self.running, state in RUNNING_STATES
+                    if was and not self.running:  # the road has ended: its sensors stop too
+                        # (only on that edge: a status sent before the first sample can arrive
+                        # after it, and the gate's answers need those stamps)
+                        self.sup.last_seen.clear()
                         self.sup.last_stamp.clear()
+                        self.acked_ns = -1
 
     def _check_stale(self) -> None:
         if self.running:
@@ -159,6 +209,8 @@ class SupervisorNode(Node):
             vals[f"rms_{key}"] = f"{math.sqrt(max(ss / n - (s / n) ** 2, 0.0)):.6g}" if n else ""
         for key, m in self.sup.margins.items():
             vals[f"margin:{key}"] = f"{m:.3f}"
+        for name, sub in self.subs.items():  # a road node gated on us waits for these
+            vals[f"publishers:{name}"] = str(sub.get_publisher_count())
         st.values = [KeyValue(key=k, value=v) for k, v in vals.items()]
         arr = DiagnosticArray(status=[st])
         arr.header.stamp = self.get_clock().now().to_msg()

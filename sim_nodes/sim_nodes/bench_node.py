@@ -25,7 +25,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 
-from bench_nodes import contract
+from bench_nodes import cdr, contract
 from bench_nodes.errors import VbenchError
 from bench_nodes.spinning import run_node
 from sim_nodes import kernel
@@ -90,19 +90,41 @@ class BenchNode(Node):
             contract.ACTUATOR_SETPOINT.name,
             self._on_setpoint,
             contract.qos_profile(contract.ACTUATOR_SETPOINT.qos),
+            raw=True,
         )
+        # pre-encoded messages (cdr): building message objects costs more than the physics
+        self.fb_codec = cdr.JointStateCodec(
+            contract.ACTUATOR_FEEDBACK.frame_id, [contract.ACTUATOR_JOINT], 1, 1, 1
+        )
+        self.imu_codec = cdr.ImuCodec(contract.ACCELEROMETER.frame_id)
+        self.disp_codec = cdr.JointStateCodec(
+            contract.DISPLACEMENT.frame_id,
+            [contract.SUSPENSION_JOINT, contract.TYRE_JOINT],
+            2,
+            0,
+            2,
+        )
+        self.imu_doubles = [0.0] * cdr.IMU_DOUBLES
+        self.imu_doubles[3] = 1.0  # identity quaternion (the message default)
+        self.imu_doubles[4] = -1.0  # orientation unknown
+        self.imu_doubles[13 + 3] = -1.0  # angular velocity unknown
+        base = cdr.IMU_LINEAR_ACCEL + 3
+        self.imu_doubles[base + 4] = self.imu_doubles[base + 8] = self.accel_var
         self.create_timer(1.0 / contract.STATUS.rate_hz, self.publish_status)
         self.get_logger().info(
             f"{self.mode} bench: suspension {self.suspension.name} ({self.suspension.type}), "
             f"actuator {actuator.mode}, {self.fs} Hz"
         )
 
-    def _on_setpoint(self, msg: JointState) -> None:
-        w, wd = float(msg.position[0]), float(msg.velocity[0]) if msg.velocity else 0.0
+    def _on_setpoint(self, data: bytes) -> None:
+        try:
+            msg = cdr.decode_joint_state(data)
+            w, wd = msg.position[0], msg.velocity[0] if msg.velocity else 0.0
+        except (cdr.CdrError, IndexError):
+            self.get_logger().error("setpoint that is not a JointState with a position: ignored")
+            return
         if self.mode == "lockstep":
-            self.publish_sample(
-                self.bench.step(w, wd), msg.header.stamp.sec, msg.header.stamp.nanosec
-            )
+            self.publish_sample(self.bench.step(w, wd), *divmod(msg.stamp_ns, 1_000_000_000))
         else:
             with self._lock:
                 self.last_setpoint = (w, wd)
@@ -110,31 +132,17 @@ class BenchNode(Node):
     def publish_sample(self, s: BenchSample, sec: int, nanosec: int) -> None:
         """Publish one sample's feedback, accelerometer and displacement messages."""
         o, rd = s.out, s.readings
-        fb = JointState()
-        fb.header.stamp.sec, fb.header.stamp.nanosec = sec, nanosec
-        fb.header.frame_id = contract.ACTUATOR_FEEDBACK.frame_id
-        fb.name = [contract.ACTUATOR_JOINT]
-        fb.position = [float(o[kernel.O_XA])]
-        fb.velocity = [float(o[kernel.O_VA])]
-        fb.effort = [float(o[kernel.O_FACT])]
-        imu = Imu()
-        imu.header = fb.header
-        imu.header.frame_id = contract.ACCELEROMETER.frame_id
+        fb = self.fb_codec.encode(sec, nanosec, (float(o[kernel.O_XA]),),
+                                  (float(o[kernel.O_VA]),), (float(o[kernel.O_FACT]),))  # fmt: skip
         a = rd.accel_mps2[0]
-        imu.linear_acceleration.x, imu.linear_acceleration.y = float(a[0]), float(a[1])
-        imu.linear_acceleration.z = float(a[2])
-        imu.orientation_covariance[0] = -1.0
-        imu.angular_velocity_covariance[0] = -1.0
-        cov = -1.0 if rd.accel_saturated[0] else self.accel_var
-        imu.linear_acceleration_covariance[0] = cov
-        imu.linear_acceleration_covariance[4] = self.accel_var
-        imu.linear_acceleration_covariance[8] = self.accel_var
-        disp = JointState()
-        disp.header.stamp = fb.header.stamp
-        disp.header.frame_id = contract.DISPLACEMENT.frame_id
-        disp.name = [contract.SUSPENSION_JOINT, contract.TYRE_JOINT]
-        disp.position = [float(rd.wire_m[0]), float(rd.rod_m[0])]
-        disp.effort = [float(rd.wire_saturated[0]), float(rd.rod_saturated[0])]
+        d = self.imu_doubles
+        base = cdr.IMU_LINEAR_ACCEL
+        d[base], d[base + 1], d[base + 2] = float(a[0]), float(a[1]), float(a[2])
+        d[base + 3] = -1.0 if rd.accel_saturated[0] else self.accel_var  # saturated: cov -1
+        imu = self.imu_codec.encode(sec, nanosec, d)
+        wire = (float(rd.wire_m[0]), float(rd.rod_m[0]))
+        sat = (float(rd.wire_saturated[0]), float(rd.rod_saturated[0]))
+        disp = self.disp_codec.encode(sec, nanosec, wire, (), sat)
         self.feedback_pub.publish(fb)
         self.accel_pub.publish(imu)
         self.disp_pub.publish(disp)

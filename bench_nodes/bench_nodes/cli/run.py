@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from bench_nodes import contract
 from bench_nodes.cli.road import add_road_args, spec_from_args
 from bench_nodes.errors import ConfigError, VbenchError
 from bench_nodes.yamlconfig import read_yaml, validate
@@ -43,8 +44,9 @@ def _run_args(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("bench")
     g.add_argument("--hardware", action="store_true", help="drive the real bench (no sim)")
     g.add_argument("--realtime", action="store_true", help="pace by the 1 kHz sample clock")
-    g.add_argument("--flow-window", type=int, default=8,
-                   help="accelerated lockstep: samples in flight (default 8)")  # fmt: skip
+    g.add_argument("--flow-window", type=int, default=contract.SAFETY_GATE_SAMPLES,
+                   help="accelerated lockstep: samples ahead of the safety check, which bounds "
+                        "the trip latency (default %(default)s)")  # fmt: skip
     g.add_argument("--safety", type=Path, help="safety limits YAML (default: shipped)")
     g.add_argument("--vehicle", type=Path, help="vehicle YAML (simulation)")
     g.add_argument("--actuator-config", type=Path, help="actuator YAML (simulation)")
