@@ -12,14 +12,32 @@ $(STAMP): requirements.lock requirements-test.lock pyproject.toml
 	$(PY) -m pip install -q --no-deps -e .
 	@touch $(STAMP)
 
+# The main job: the paper's Table 9 campaign through real ROS processes (accelerated lockstep on
+# the simulated bench), the comparison report, the check against the offline simulator, and an
+# .rrd of the three runs. Every demo writes new folders (nothing is overwritten).
+DEMO_ID := $(shell date +%Y%m%d-%H%M%S)
+DEMO_OUT := out/demo-$(DEMO_ID)
+DEMO_BAGS := bags/demo-$(DEMO_ID)
+
 demo: $(STAMP)
-	@mkdir -p out
+	@mkdir -p $(DEMO_OUT) $(DEMO_BAGS)
 	$(VENV)/bin/vbench road check --class D --speed-kmh 15 --duration-s 200 --seed 1 \
-	    --highpass-hz 0.1 --plot out/road_check_D_15kmh.png
-	$(PY) -m analysis.suspension_curves out/suspension_curves.png
-	@for s in air_spring hp_original hp_optimised; do \
-	    $(VENV)/bin/vbench simulate --suspension $$s --road D --speed-kmh 15 --duration-s 200 \
-	        --seed 1 --highpass-hz 0.1 || exit 1; done
+	    --highpass-hz 0.1 --plot $(DEMO_OUT)/road_check_D_15kmh.png
+	$(PY) -m analysis.suspension_curves $(DEMO_OUT)/suspension_curves.png
+	$(VENV)/bin/vbench campaign ros_ws/campaigns/paper_table9.yaml --out $(DEMO_BAGS)
+	$(VENV)/bin/vbench compare $(DEMO_BAGS)/paper_table9 --report $(DEMO_OUT)/report \
+	    | tee $(DEMO_OUT)/table9.txt
+	$(PY) -m analysis.agreement $(DEMO_BAGS)/paper_table9 | tee $(DEMO_OUT)/agreement.txt
+	$(VENV)/bin/vbench view $(DEMO_BAGS)/paper_table9/air_spring \
+	    $(DEMO_BAGS)/paper_table9/hp_original $(DEMO_BAGS)/paper_table9/hp_optimised \
+	    --save $(DEMO_OUT)/campaign.rrd
+	@echo ""
+	@echo "bags:        $(DEMO_BAGS)/paper_table9/{air_spring,hp_original,hp_optimised}"
+	@echo "table 9:     $(DEMO_OUT)/table9.txt"
+	@echo "report:      $(DEMO_OUT)/report/report.md (+ PNG figures)"
+	@echo "vs simulate: $(DEMO_OUT)/agreement.txt"
+	@echo "rerun:       $(DEMO_OUT)/campaign.rrd  (open with: $(VENV)/bin/rerun $(DEMO_OUT)/campaign.rrd)"
+	@echo "road check:  $(DEMO_OUT)/road_check_D_15kmh.png; curves: $(DEMO_OUT)/suspension_curves.png"
 
 test: $(STAMP)
 	$(VENV)/bin/ruff check .
@@ -28,6 +46,10 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(PY) tests/bench/bench_road.py
 	$(PY) tests/bench/bench_sim.py
+	$(PY) tests/bench/bench_loader.py
+	$(PY) tests/bench/bench_run.py startup --repeat 5
+	$(PY) tests/bench/bench_run.py speed --duration-s 200
+	$(PY) tests/bench/bench_run.py stress --repeat 3 --duration-s 200
 
 clean-venv:
 	rm -rf $(VENV)

@@ -1,80 +1,50 @@
 """Read vbench bags back into numpy arrays (pure Python + numpy; no rclpy).
 
 ``load(path)`` accepts a bag folder or a bare ``.mcap`` and returns, per contract stream
-topic, the sample stamps (ns) and the data fields as arrays. Messages are decoded from their
-CDR bytes at the fixed layout of our contract types (a JointState or Imu with a std_msgs/Header),
-not through a generic deserializer.
+topic, the sample stamps (ns) and the data fields as arrays.
+
+The fast path never handles a message on its own. Per chunk it reads the chunk record,
+decompresses it, checks its CRC, reads the chunk's message indexes (offsets of each channel's
+records), and gathers every record of a channel into one ``(n, L)`` byte matrix with numpy
+fancy indexing. The stream types have a fixed CDR layout (a JointState or Imu with a constant
+frame, joint names and array lengths), so the stamps and doubles are then column slices of that
+matrix viewed as ``int32``/``uint32``/``float64``. The layout is taken from the first message
+(:mod:`bench_nodes.cdr`) and every other message is checked to share its constant bytes; a
+channel whose messages differ in shape falls back to decoding message by message. Tests
+compare both paths with rosbags on every message.
 """
 
 from __future__ import annotations
 
 import json
 import struct
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from bench_nodes import contract
+from bench_nodes import cdr, contract
 from bench_nodes.errors import VbenchError
+
+MAGIC = b"\x89MCAP0\r\n"
+OP_CHUNK, OP_MESSAGE_INDEX, OP_MESSAGE = 0x06, 0x07, 0x05
+MSG_PREFIX = 1 + 8 + 2 + 4 + 8 + 8  # opcode, length, channel id, sequence, log, publish time
+STREAMS = (
+    contract.ACTUATOR_SETPOINT,
+    contract.ACTUATOR_FEEDBACK,
+    contract.ACCELEROMETER,
+    contract.DISPLACEMENT,
+)
 
 
 class BagReadError(VbenchError):
     """A bag cannot be read: not found, not MCAP, truncated, wrong profile, missing channel."""
 
 
-def _align(off: int, n: int) -> int:
-    # CDR alignment is relative to the end of the 4-byte encapsulation header
-    return off + (-(off - 4)) % n
-
-
-def _string(buf: bytes, off: int) -> tuple[str, int]:
-    (n,) = struct.unpack_from("<I", buf, off)
-    return buf[off + 4 : off + 4 + n - 1].decode(), off + 4 + n
-
-
-def _header(buf: bytes) -> tuple[int, int]:
-    sec, nsec = struct.unpack_from("<iI", buf, 4)
-    _, off = _string(buf, 12)
-    return sec * 1_000_000_000 + nsec, off
-
-
-def _doubles(buf: bytes, off: int) -> tuple[tuple[float, ...], int]:
-    off = _align(off, 4)
-    (n,) = struct.unpack_from("<I", buf, off)
-    off += 4
-    if n:
-        off = _align(off, 8)
-    return struct.unpack_from(f"<{n}d", buf, off), off + 8 * n
-
-
-def decode_joint_state(
-    buf: bytes,
-) -> tuple[int, tuple[float, ...], tuple[float, ...], tuple[float, ...]]:
-    """(stamp ns, position, velocity, effort) of a sensor_msgs/JointState CDR message."""
-    stamp, off = _header(buf)
-    off = _align(off, 4)
-    (n,) = struct.unpack_from("<I", buf, off)
-    off += 4
-    for _ in range(n):
-        off = _align(off, 4)
-        _, off = _string(buf, off)
-    pos, off = _doubles(buf, off)
-    vel, off = _doubles(buf, off)
-    eff, off = _doubles(buf, off)
-    return stamp, pos, vel, eff
-
-
-def decode_imu(buf: bytes) -> tuple[int, tuple[float, float, float], float]:
-    """(stamp ns, linear acceleration xyz, linear_acceleration_covariance[0]) of an Imu."""
-    stamp, off = _header(buf)
-    off = _align(off, 8)
-    # orientation (4 d), orientation_covariance (9 d), angular_velocity (3 d), its cov (9 d)
-    off += 8 * (4 + 9 + 3 + 9)
-    acc = struct.unpack_from("<3d", buf, off)
-    (cov0,) = struct.unpack_from("<d", buf, off + 24)
-    return stamp, acc, cov0
+class _CorruptError(Exception):
+    """A chunk or index that does not parse (turned into a BagReadError by load)."""
 
 
 @dataclass(frozen=True)
@@ -108,8 +78,9 @@ def load(path: str | Path) -> Bag:
     """Load a vbench bag (folder or .mcap).
 
     Raises:
-        BagReadError: not found, not MCAP, truncated (suggesting ``vbench bag recover``), of
-            another profile, or missing a contract stream channel.
+        BagReadError: not found, not MCAP, truncated (suggesting ``vbench bag recover``),
+            corrupted (a chunk CRC, record or index that does not check), of another profile,
+            or missing a contract stream channel.
     """
     from mcap.exceptions import McapError
     from mcap.reader import make_reader
@@ -117,8 +88,7 @@ def load(path: str | Path) -> Bag:
     p = mcap_path(Path(path))
     try:
         with open(p, "rb") as fh:
-            head = fh.read(8)
-            if head != b"\x89MCAP0\r\n":
+            if fh.read(8) != MAGIC:
                 raise BagReadError(f"'{p}' is not an MCAP file")
             fh.seek(0)
             reader = make_reader(fh)
@@ -128,61 +98,210 @@ def load(path: str | Path) -> Bag:
             summary = reader.get_summary()
             if summary is None:
                 raise BagReadError(f"'{p}' is truncated (no summary); run 'vbench bag recover'")
-            topics = {c.topic for c in summary.channels.values()}
-            streams = [
-                t
-                for t in (
-                    contract.ACTUATOR_SETPOINT,
-                    contract.ACTUATOR_FEEDBACK,
-                    contract.ACCELEROMETER,
-                    contract.DISPLACEMENT,
-                )
-            ]
-            missing = [t.name for t in streams if t.name not in topics]
+            ids = {c.topic: c.id for c in summary.channels.values()}
+            missing = [t.name for t in STREAMS if t.name not in ids]
             if missing:
                 raise BagReadError(f"'{p}' has no channel {missing[0]}")
             run: dict[str, str] = {}
             for rec in reader.iter_metadata():
                 if rec.name == "vbench.run":
                     run = dict(rec.metadata)
-            raw: dict[str, list[Any]] = {t.name: [] for t in streams}
-            fh.seek(0)
-            reader = make_reader(fh)
-            for _, ch, msg in reader.iter_messages(
-                topics=[t.name for t in streams], log_time_order=False
-            ):
-                raw[ch.topic].append(msg.data)
+            groups = _gather(fh, summary, {ids[t.name] for t in STREAMS})
     except BagReadError:
         raise
-    except (McapError, struct.error, OSError, EOFError, ValueError) as exc:
+    except (_CorruptError, McapError, struct.error, OSError, EOFError, ValueError, KeyError) as exc:
         raise BagReadError(
-            f"'{p}' is corrupted or truncated ({type(exc).__name__}); run 'vbench bag recover'"
+            f"'{p}' is corrupted or truncated ({exc or type(exc).__name__}); "
+            "run 'vbench bag recover'"
         ) from None
     stamps: dict[str, np.ndarray] = {}
     fields: dict[str, dict[str, np.ndarray]] = {}
     try:
-        for t in streams:
-            if t is contract.ACCELEROMETER:
-                dec = [decode_imu(b) for b in raw[t.name]]
-                stamps[t.name] = np.array([d[0] for d in dec], dtype=np.int64)
-                fields[t.name] = {
-                    "accel": np.array([d[1] for d in dec]).reshape(-1, 3),
-                    "cov0": np.array([d[2] for d in dec]),
-                }
-            else:
-                dec = [decode_joint_state(b) for b in raw[t.name]]
-                stamps[t.name] = np.array([d[0] for d in dec], dtype=np.int64)
-                fields[t.name] = {
-                    "position": _stack([d[1] for d in dec]),
-                    "velocity": _stack([d[2] for d in dec]),
-                    "effort": _stack([d[3] for d in dec]),
-                }
-    except (struct.error, UnicodeDecodeError, IndexError) as exc:
+        for t in STREAMS:
+            imu = t is contract.ACCELEROMETER
+            st, fl = _decode(groups.get(ids[t.name], []), imu)
+            order = np.argsort(st, kind="stable")
+            stamps[t.name] = st[order]
+            fields[t.name] = {k: v[order] for k, v in fl.items()}
+    except cdr.CdrError as exc:
         raise BagReadError(f"'{p}': a message does not decode ({exc})") from None
-    order = {k: np.argsort(v, kind="stable") for k, v in stamps.items()}
-    stamps = {k: v[order[k]] for k, v in stamps.items()}
-    fields = {k: {f: a[order[k]] for f, a in d.items()} for k, d in fields.items()}
     return Bag(p, run, stamps, fields)
+
+
+def _gather(fh: Any, summary: Any, wanted: set[int]) -> dict[int, list[np.ndarray | bytes]]:
+    """Per channel, its messages' data: one (n, L) uint8 matrix when every message has the
+    same length, else the messages as bytes. Chunks are decompressed into one buffer and each
+    channel is gathered from it in one numpy operation."""
+    pieces: list[bytes] = []
+    offsets: dict[int, list[np.ndarray]] = {c: [] for c in wanted}
+    ends: dict[int, list[np.ndarray]] = {c: [] for c in wanted}  # each message's chunk end
+    begins: dict[int, list[np.ndarray]] = {c: [] for c in wanted}
+    base = 0
+    for ci in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
+        chans = [c for c in ci.message_index_offsets if c in wanted]
+        if not chans:
+            continue
+        fh.seek(ci.chunk_start_offset)
+        rec = fh.read(ci.chunk_length + ci.message_index_length)
+        if len(rec) != ci.chunk_length + ci.message_index_length or rec[0] != OP_CHUNK:
+            raise _CorruptError(f"chunk at {ci.chunk_start_offset}")
+        records = _chunk_records(rec, ci)
+        for c in chans:
+            offs = _index_offsets(rec, ci.message_index_offsets[c] - ci.chunk_start_offset, c)
+            offsets[c].append(offs + base)
+            ends[c].append(np.full(offs.size, base + len(records), dtype=np.int64))
+            begins[c].append(np.full(offs.size, base, dtype=np.int64))
+        pieces.append(records)
+        base += len(records)
+    everything = b"".join(pieces)
+    buf = np.frombuffer(everything, dtype=np.uint8)
+    empty = np.zeros(0, np.int64)
+    return {
+        c: _channel_data(
+            buf,
+            everything,
+            np.concatenate(o) if o else empty,
+            np.concatenate(begins[c]) if o else empty,
+            np.concatenate(ends[c]) if o else empty,
+            c,
+        )
+        for c, o in offsets.items()
+    }
+
+
+def _chunk_records(rec: bytes, ci: Any) -> bytes:
+    """The decompressed, CRC-checked records of a chunk record."""
+    usize, crc, clen = struct.unpack_from("<QII", rec, 25)
+    comp = rec[41 : 41 + clen].decode()
+    (rlen,) = struct.unpack_from("<Q", rec, 41 + clen)
+    data = rec[49 + clen : 49 + clen + rlen]
+    if len(data) != rlen:
+        raise _CorruptError("chunk records run past the chunk")
+    if comp == "zstd":
+        import zstandard
+
+        try:
+            data = zstandard.ZstdDecompressor().decompress(data, max_output_size=usize)
+        except zstandard.ZstdError as exc:
+            raise _CorruptError(f"zstd: {exc}") from None
+    elif comp == "lz4":
+        import lz4.frame
+
+        data = lz4.frame.decompress(data)
+    elif comp:
+        raise _CorruptError(f"unknown chunk compression {comp!r}")
+    if len(data) != usize or (crc and zlib.crc32(data) != crc):
+        raise _CorruptError(f"chunk at {ci.chunk_start_offset} fails its CRC")
+    return data
+
+
+def _index_offsets(rec: bytes, at: int, channel: int) -> np.ndarray:
+    """The record offsets (in the chunk's records) listed by a message index record."""
+    if at < 0 or at + 15 > len(rec) or rec[at] != OP_MESSAGE_INDEX:
+        raise _CorruptError("a message index is not where the chunk index says")
+    ch, n = struct.unpack_from("<HI", rec, at + 9)
+    if ch != channel or at + 15 + n > len(rec) or n % 16:
+        raise _CorruptError("a message index does not parse")
+    pairs = np.frombuffer(rec, dtype="<u8", count=n // 8, offset=at + 15).reshape(-1, 2)
+    return pairs[:, 1].astype(np.int64)
+
+
+def _channel_data(
+    buf: np.ndarray,
+    records: bytes,
+    offs: np.ndarray,
+    begins: np.ndarray,
+    ends: np.ndarray,
+    channel: int,
+) -> list[np.ndarray | bytes]:
+    """A channel's message data in one chunk, gathered by numpy indexing."""
+    if offs.size == 0:
+        return []
+    if np.any(offs < begins) or np.any(offs + MSG_PREFIX > ends):
+        raise _CorruptError("a message offset lies outside its chunk")
+    head = np.lib.stride_tricks.sliding_window_view(buf, 11)[offs]  # opcode, length, channel
+    length = head[:, 1:9].copy().view("<u8").ravel().astype(np.int64)
+    chan = head[:, 9:11].copy().view("<u2").ravel()
+    if np.any(head[:, 0] != OP_MESSAGE) or np.any(chan != channel) or np.any(length < 22):
+        raise _CorruptError("a message record does not match its index")
+    size = length - 22
+    start = offs + MSG_PREFIX
+    if np.any(start + size > ends):
+        raise _CorruptError("a message runs past its chunk")
+    if np.all(size == size[0]):
+        rows = np.lib.stride_tricks.sliding_window_view(buf, int(size[0]))
+        return [rows[start]]  # copies n rows of bytes, no n x L index array
+    return [records[a : a + b] for a, b in zip(start.tolist(), size.tolist(), strict=True)]
+
+
+def _decode(parts: list[np.ndarray | bytes], imu: bool) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Stamps and fields of one stream from its gathered data."""
+    mats = [m for m in parts if isinstance(m, np.ndarray)]
+    if len(mats) == len(parts) and len({m.shape[1] for m in mats}) <= 1:
+        if not mats:
+            return _empty(imu)
+        mat = np.vstack(mats) if len(mats) > 1 else mats[0]
+        fast = _decode_matrix(mat, imu)
+        if fast is not None:
+            return fast
+    rows = [bytes(r) for m in parts for r in (m if isinstance(m, np.ndarray) else [m])]
+    return _decode_each(rows, imu)
+
+
+def _empty(imu: bool) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    st = np.zeros(0, dtype=np.int64)
+    if imu:
+        return st, {"accel": np.zeros((0, 3)), "cov0": np.zeros(0)}
+    return st, {k: np.zeros((0, 0)) for k in ("position", "velocity", "effort")}
+
+
+def _column(mat: np.ndarray, off: int, dtype: str, n: int) -> np.ndarray:
+    """``n`` values of ``dtype`` at byte ``off`` of every row, as a new (rows, n) array."""
+    size = np.dtype(dtype).itemsize
+    view = np.ndarray((mat.shape[0], n), dtype=dtype, buffer=mat, offset=off,
+                      strides=(mat.strides[0], size))  # fmt: skip
+    return view.copy()
+
+
+def _decode_matrix(mat: np.ndarray, imu: bool) -> tuple[np.ndarray, dict[str, np.ndarray]] | None:
+    """Column-wise decode of messages that share one layout; None if they do not."""
+    first = bytes(mat[0])
+    var = np.zeros(mat.shape[1], dtype=bool)
+    var[4:12] = True  # the stamp
+    if imu:
+        spans = [(cdr.imu_doubles_offset(first), cdr.IMU_DOUBLES)]
+    else:
+        spans = list(cdr.joint_state_fields(first))
+    for off, n in spans:
+        var[off : off + 8 * n] = True
+    if np.any((mat != mat[0]).any(axis=0) & ~var):
+        return None  # frames, names or lengths differ: decode one by one
+    mat = np.ascontiguousarray(mat)
+    stamps = _column(mat, 4, "<i4", 1).ravel().astype(np.int64) * 1_000_000_000
+    stamps += _column(mat, 8, "<u4", 1).ravel()
+    if imu:
+        d = _column(mat, *spans[0][:1], "<f8", cdr.IMU_DOUBLES)
+        a0 = cdr.IMU_LINEAR_ACCEL
+        return stamps, {"accel": d[:, a0 : a0 + 3].copy(), "cov0": d[:, a0 + 3].copy()}
+    keys = ("position", "velocity", "effort")
+    return stamps, {k: _column(mat, off, "<f8", n) for k, (off, n) in zip(keys, spans, strict=True)}
+
+
+def _decode_each(rows: list[bytes], imu: bool) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Message-by-message decode (streams whose messages differ in shape)."""
+    if imu:
+        dec = [cdr.decode_imu(b) for b in rows]
+        a0 = cdr.IMU_LINEAR_ACCEL
+        return np.array([d[0] for d in dec], dtype=np.int64), {
+            "accel": np.array([d[2][a0 : a0 + 3] for d in dec]).reshape(-1, 3),
+            "cov0": np.array([d[2][a0 + 3] for d in dec]),
+        }
+    js = [cdr.decode_joint_state(b) for b in rows]
+    return np.array([m.stamp_ns for m in js], dtype=np.int64), {
+        "position": _stack([m.position for m in js]),
+        "velocity": _stack([m.velocity for m in js]),
+        "effort": _stack([m.effort for m in js]),
+    }
 
 
 def _stack(rows: list[tuple[float, ...]]) -> np.ndarray:

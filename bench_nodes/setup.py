@@ -10,11 +10,14 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(exclude=["test"]),
-    package_data={PACKAGE: ["config/*.yaml"]},
+    package_data={PACKAGE: ["config/*.yaml", "config/*.xml"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
-        (f"share/{PACKAGE}/config", glob(f"{PACKAGE}/config/*.yaml")),
+        (
+            f"share/{PACKAGE}/config",
+            glob(f"{PACKAGE}/config/*.yaml") + glob(f"{PACKAGE}/config/*.xml"),
+        ),
     ],
     install_requires=["setuptools"],
     zip_safe=False,
@@ -27,6 +30,7 @@ setup(
             "road_node = bench_nodes.road_node:main",
             "recorder = bench_nodes.recorder:main",
             "supervisor = bench_nodes.supervisor:main",
+            "replay = bench_nodes.replay:main",
         ],
     },
 )

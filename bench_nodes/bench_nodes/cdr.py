@@ -212,6 +212,41 @@ def decode_joint_state(data: bytes) -> JointStateView:
     return JointStateView(stamp, frame, tuple(names), p, v, e)
 
 
+def joint_state_fields(data: bytes) -> tuple[tuple[int, int], ...]:
+    """Byte offsets (in ``data``) and counts of the position, velocity and effort doubles of a
+    serialized JointState: the layout every message of a fixed-shape stream shares."""
+    try:
+        _, _, pos = _header(data)
+        pos += _pad(pos, 4)
+        (n,) = _U32.unpack_from(data, 4 + pos)
+        pos += 4
+        for _ in range(min(n, len(data))):
+            _, pos = _read_string(data, pos)
+        out = []
+        for _ in range(3):
+            pos += _pad(pos, 4)
+            (count,) = _U32.unpack_from(data, 4 + pos)
+            pos += 4
+            if count:
+                pos += _pad(pos, 8)
+            out.append((4 + pos, count))
+            pos += 8 * count
+    except (struct.error, UnicodeDecodeError) as exc:
+        raise CdrError(f"truncated or corrupt JointState ({exc})") from None
+    if 4 + pos > len(data):
+        raise CdrError("JointState sequence runs past the end")
+    return tuple(out)
+
+
+def imu_doubles_offset(data: bytes) -> int:
+    """Byte offset (in ``data``) of the 37 doubles of a serialized Imu."""
+    _, _, pos = _header(data)
+    pos += _pad(pos, 8)
+    if 4 + pos + 8 * IMU_DOUBLES > len(data):
+        raise CdrError("truncated Imu")
+    return 4 + pos
+
+
 def decode_imu(data: bytes) -> tuple[int, str, tuple[float, ...]]:
     """Decode a serialized ``sensor_msgs/Imu``: stamp (ns), frame id and the 37 doubles."""
     try:

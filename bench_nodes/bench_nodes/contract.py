@@ -117,7 +117,7 @@ ESTOP = Topic(
     "data=true trips the bench at once (latched)",
 )
 
-SAFETY_ACK_EVERY = 2
+SAFETY_ACK_EVERY = 4
 """The supervisor answers on SAFETY_CHECKED every this many samples (at most)."""
 SAFETY_GATE_SAMPLES = 8
 """A gated road node runs at most this many samples ahead of SAFETY_CHECKED: the bound, in

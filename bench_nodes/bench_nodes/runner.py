@@ -29,6 +29,8 @@ from bench_nodes.errors import VbenchError
 
 BIN = Path(sys.executable).parent
 REPO_PARAMS = Path(__file__).resolve().parents[2] / "ros_ws" / "params"
+FASTDDS_XML = Path(__file__).with_name("config") / "fastdds.xml"
+"""Participant defaults for every run's processes (0.25 s discovery announcements)."""
 EXIT = {"completed": 0, "stopped": 3, "tripped": 4, "incomplete": 5, "recovered": 5}
 
 
@@ -72,6 +74,8 @@ class Progress:
 class StatusWatcher:
     """A small rclpy node in this process: reads the status topic, calls the stop service."""
 
+    _n = 0
+
     def __init__(self) -> None:
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
@@ -82,7 +86,8 @@ class StatusWatcher:
         if not rclpy.ok():
             rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
         self._rclpy = rclpy
-        self.node = rclpy.create_node(f"vbench_cli_{os.getpid()}")
+        StatusWatcher._n += 1  # one node name per watcher (a campaign makes several)
+        self.node = rclpy.create_node(f"vbench_cli_{os.getpid()}_{StatusWatcher._n}")
         self.progress = Progress()
         self._trigger = Trigger
         self.stop_client = self.node.create_client(Trigger, contract.ROAD_STOP_SERVICE)
@@ -200,6 +205,8 @@ def execute(spec: RunSpec, on_progress: Callable[[Progress], None] | None = None
 
     SIGINT during the run asks the road node to taper out; the bag is kept.
     """
+    # before any participant exists (ours, the watcher's, the children's): fast discovery
+    os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(FASTDDS_XML))
     procs = Processes()
     watcher = StatusWatcher()
     interrupted = threading.Event()

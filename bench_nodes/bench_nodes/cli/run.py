@@ -176,7 +176,7 @@ def run_one(args: argparse.Namespace, run_spec: Any, quiet: bool = False) -> dic
 
         rec = metrics_from_bag(load(run_spec.bag))
         summary.update(rec.metrics.as_dict())
-    except VbenchError as exc:
+    except (VbenchError, ValueError) as exc:  # ValueError: a run shorter than the settle time
         summary["metrics_error"] = str(exc)
     summary["speedup"] = (run_spec.total_samples / 1000.0) / max(summary["road_wall_s"], 1e-9)
     return summary
@@ -196,6 +196,8 @@ def print_summary(s: dict[str, Any]) -> None:
         )
     for p in s.get("problems", []):
         print(f"  problem: {p}")
+    if "metrics_error" in s:
+        print(f"no metrics: {s['metrics_error']}")
     if "rms_accel_mps2" in s:
         print(f"RMS sprung acceleration   {s['rms_accel_mps2']:.4f} m/s^2")
         print(f"RMS suspension deflection {s['rms_deflection_m'] * 1e3:.3f} mm")

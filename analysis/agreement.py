@@ -1,0 +1,85 @@
+"""Recorded runs against the offline simulator on the same roads (pure; no ROS).
+
+For each bag, the road is regenerated from the run's own metadata (class, speed, duration,
+seed, method, high-pass, ramps) and simulated offline with the shipped vehicle, actuator,
+sensors and the bag's suspension YAML; the true-state indicators over the same window are
+printed next to the bag's (sensor) indicators, and the optimised/original RMS acceleration
+ratio of both.
+
+Usage: python -m analysis.agreement BAG_OR_CAMPAIGN [...]
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+from pathlib import Path
+
+from analysis.bagread import load
+from analysis.metrics import analysis_window, from_states
+from analysis.run_metrics import metrics_from_bag
+from bench_nodes.errors import VbenchError
+
+
+def truth(bag_path: Path) -> tuple[str, dict[str, float], dict[str, float]]:
+    """(suspension, bag indicators, simulated true indicators) for one bag."""
+    from bench_nodes.playback import played
+    from bench_nodes.road import generate, make_spec
+    from sim_nodes.model import simulate
+    from sim_nodes.sensors import load_sensors
+    from sim_nodes.suspension import load_suspension
+    from sim_nodes.vehicle import load_actuator, load_vehicle
+
+    bag = load(bag_path)
+    run = bag.run
+    rec = metrics_from_bag(bag)
+    fs = int(run["fs_hz"])
+    spec = make_spec(
+        road_class=run["road_class"] or None,
+        gd_n0_m3=float(run["gd_n0_m3"]) if not run["road_class"] else None,
+        speed_kmh=float(run["speed_kmh"]),
+        duration_s=float(run["duration_s"]),
+        method=run["method"],
+        highpass_hz=float(run["highpass_hz"]) or None,
+    )
+    prof = generate(spec, fs, int(run["seed"]))
+    m_in, m_out = int(run["ramp_in_samples"]), int(run["ramp_out_samples"])
+    w, wd, _ = played(prof, m_in / fs, m_out / fs)
+    with tempfile.TemporaryDirectory() as tmp:
+        yaml_file = Path(tmp) / f"{run['suspension']}.yaml"
+        yaml_file.write_text(run["suspension_yaml"])
+        susp = load_suspension(str(yaml_file))
+    r = simulate(load_vehicle(None), susp, w, wd, fs, load_actuator(None), load_sensors(None),
+                 int(run["seed"]))  # fmt: skip
+    win = analysis_window(m_in, prof.n_samples, fs)
+    true = from_states(r.a_s, r.deflection_m, r.f_tyre_n, win)
+    return run["suspension"], rec.metrics.as_dict(), true.as_dict()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print the table; exit 2 on a bad bag."""
+    from bench_nodes.cli.compare import expand
+
+    args = [Path(a) for a in (sys.argv[1:] if argv is None else argv)]
+    try:
+        rows = [truth(b) for b in expand(args)]
+    except (VbenchError, KeyError, ValueError) as exc:
+        print(f"agreement: error: {exc}", file=sys.stderr)
+        return 2
+    print(f"{'suspension':<14} {'indicator':<18} {'bag':>10} {'simulated':>10} {'diff %':>8}")
+    for name, bag, sim in rows:
+        for k in bag:
+            d = 100 * (bag[k] - sim[k]) / sim[k]
+            print(f"{name:<14} {k:<18} {bag[k]:>10.5g} {sim[k]:>10.5g} {d:>+8.3f}")
+    by = {name: (bag, sim) for name, bag, sim in rows}
+    if {"hp_original", "hp_optimised"} <= set(by):
+        (bo, so), (bp, sp) = by["hp_original"], by["hp_optimised"]
+        rb = bp["rms_accel_mps2"] / bo["rms_accel_mps2"]
+        rs = sp["rms_accel_mps2"] / so["rms_accel_mps2"]
+        print(f"optimised/original RMS acceleration: bags {rb:.4f}, simulate {rs:.4f} "
+              f"({100 * (rb - rs) / rs:+.2f} %)")  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,292 @@
+"""Compare recorded runs in the shape of the paper's Table 9 (pure numpy/scipy; no ROS).
+
+Each bag is reduced to a :class:`RunSummary`: the indicators over the analysis window of
+:mod:`analysis.run_metrics` (the stationary run after a 5 s settle; ramps excluded; means
+removed), from the sensor readings only:
+
+- RMS sprung acceleration, and its ISO 2631-1 Wk-weighted RMS (filtered from the start of the
+  record, so the filter's transient is outside the window);
+- RMS suspension dynamic deflection (pull-wire);
+- RMS tyre dynamic load ``k_t Δx_t + c_t Δẋ_t`` from the pull-rod, with k_t and c_t read from
+  the run's own metadata;
+- peaks, crest factors, and the share of the window in saturation (accelerometer and both
+  displacement sensors);
+- the road as played (the actuator setpoint) fitted back to an ISO 8608 class.
+
+Runs are grouped by suspension. With repeats (several bags of one suspension), each metric is
+the mean with a 95 % confidence interval (Student t, n − 1 degrees of freedom). Change against
+the baseline is ``(x − base) / base`` in per cent: negative is a reduction. Runs that are
+compared must share the road class and speed, and every suspension must have been run on the
+same set of seeds (the study's common-road rule).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from analysis.bagread import Bag, BagReadError, load
+from analysis.indicators import crest_factor, peak, saturation_share
+from analysis.metrics import tyre_load_from_rod
+from analysis.run_metrics import RecordedRun, metrics_from_bag
+from analysis.spectra import IsoFit, fit_iso_class, psd, transmissibility
+from analysis.weighting import wk_weighted
+from bench_nodes import contract
+from bench_nodes.errors import VbenchError
+
+
+@dataclass(frozen=True)
+class Metric:
+    """A row of the table: key, label, unit as printed, scale from SI to that unit."""
+
+    key: str
+    label: str
+    unit: str
+    scale: float = 1.0
+    digits: int = 4
+
+
+METRICS: tuple[Metric, ...] = (
+    Metric("rms_accel", "RMS sprung acceleration", "m/s²"),
+    Metric("wk_rms_accel", "Wk-weighted RMS acceleration", "m/s²"),
+    Metric("rms_deflection", "RMS suspension dynamic deflection", "mm", 1e3),
+    Metric("rms_tyre_load", "RMS tyre dynamic load", "N", 1.0, 5),
+    Metric("peak_accel", "Peak sprung acceleration", "m/s²"),
+    Metric("crest_accel", "Crest factor, acceleration", "-", 1.0, 3),
+    Metric("peak_deflection", "Peak suspension deflection", "mm", 1e3),
+    Metric("peak_tyre_load", "Peak tyre dynamic load", "N", 1.0, 5),
+    Metric("sat_accel", "Accelerometer saturated", "%", 100.0, 2),
+    Metric("sat_wire", "Pull-wire saturated", "%", 100.0, 2),
+    Metric("sat_rod", "Pull-rod saturated", "%", 100.0, 2),
+    Metric("road_gd_n0", "Road Gd(n0), fitted", "1e-6 m³", 1e6),
+)
+HEADLINE = ("rms_accel", "rms_deflection", "rms_tyre_load")
+
+
+@dataclass
+class RunSummary:
+    """One bag reduced to its indicators, plus what the report plots (SI units)."""
+
+    path: Path
+    suspension: str
+    seed: str
+    road: str
+    speed_kmh: float
+    fs_hz: int
+    values: dict[str, float]
+    road_fit: IsoFit
+    window_s: tuple[float, float]
+    series: dict[str, np.ndarray] = field(repr=False)
+    spectra: dict[str, np.ndarray] = field(repr=False)
+
+
+def _road_on_grid(bag: Bag, rec: RecordedRun) -> np.ndarray:
+    sp = bag.stamps[contract.ACTUATOR_SETPOINT.name]
+    k = (sp - sp[0]) // (1_000_000_000 // rec.fs_hz)
+    w = np.full(rec.accel_z.size, np.nan)
+    ok = k < w.size
+    w[k[ok]] = bag.fields[contract.ACTUATOR_SETPOINT.name]["position"][ok, 0]
+    return w
+
+
+def summarise(path: str | Path, seg_s: float = 20.0) -> RunSummary:
+    """Load one bag and compute its indicators, spectra and road fit."""
+    bag = load(path)
+    rec = metrics_from_bag(bag)
+    run = bag.run
+    fs, win = rec.fs_hz, rec.window.slice
+    kt, ct = float(run["tyre_stiffness_n_per_m"]), float(run["tyre_damping_n_s_per_m"])
+    speed_kmh = float(run.get("speed_kmh", "nan"))
+    a, wire, rod = rec.accel_z[win], rec.wire_m[win], rec.rod_m[win]
+    f_t = tyre_load_from_rod(rod, fs, kt, ct)
+    valid = int(np.sum(~np.isnan(rec.accel_z)))
+    wk = wk_weighted(rec.accel_z[:valid], fs)[win]  # filtered from the record's start
+    w_all = _road_on_grid(bag, rec)
+    w = w_all[win]
+    if np.isnan(w).any():
+        raise BagReadError(f"'{bag.path}': setpoints missing in the analysis window")
+    n = a.size
+    seg = min(seg_s, n / fs / 4)  # at least 4 segments (7 with overlap) on short runs
+    speed = speed_kmh / 3.6
+    # the played road is high-passed (the run's highpass_hz): fit above 3x that corner
+    hp = float(run.get("highpass_hz", "0") or 0.0)
+    lo = max(0.011, 3.0 * hp / speed, 1.0 / (seg * speed)) if speed > 0 else 0.011
+    road_fit = fit_iso_class(w, fs, speed, band=(lo, 2.83), seg_s=seg)
+    f, p_a = psd(a, fs, seg)
+    _, p_w = psd(w, fs, seg)
+    _, h1, coh = transmissibility(w, a, fs, seg)
+    disp = bag.fields[contract.DISPLACEMENT.name]
+    k_disp = bag.stamps[contract.DISPLACEMENT.name] - bag.stamps[contract.DISPLACEMENT.name][0]
+    in_win = (k_disp // (1_000_000_000 // fs) >= rec.window.start) & (
+        k_disp // (1_000_000_000 // fs) < rec.window.stop
+    )
+    acc_f = bag.fields[contract.ACCELEROMETER.name]
+    k_acc = bag.stamps[contract.ACCELEROMETER.name] - bag.stamps[contract.ACCELEROMETER.name][0]
+    acc_in = (k_acc // (1_000_000_000 // fs) >= rec.window.start) & (
+        k_acc // (1_000_000_000 // fs) < rec.window.stop
+    )
+    dz = wire - wire.mean()
+    values = {
+        "rms_accel": rec.metrics.rms_accel_mps2,
+        "wk_rms_accel": float(np.sqrt(np.mean((wk - wk.mean()) ** 2))),
+        "rms_deflection": rec.metrics.rms_deflection_m,
+        "rms_tyre_load": rec.metrics.rms_tire_load_n,
+        "peak_accel": peak(a),
+        "crest_accel": crest_factor(a),
+        "peak_deflection": peak(dz),
+        "peak_tyre_load": peak(f_t),
+        "sat_accel": saturation_share(acc_f["cov0"][acc_in] == -1.0),
+        "sat_wire": saturation_share(disp["effort"][in_win, 0] > 0.5),
+        "sat_rod": saturation_share(disp["effort"][in_win, 1] > 0.5),
+        "road_gd_n0": road_fit.gd_n0_m3,
+    }
+    t = np.arange(n) / fs + rec.window.start / fs
+    return RunSummary(
+        path=bag.path,
+        suspension=run.get("suspension", Path(path).name),
+        seed=run.get("seed", "?"),
+        road=run.get("road", "?"),
+        speed_kmh=speed_kmh,
+        fs_hz=fs,
+        values=values,
+        road_fit=road_fit,
+        window_s=(rec.window.start / fs, rec.window.stop / fs),
+        series={"t": t, "road": w, "accel": a, "deflection": dz, "tyre_load": f_t},
+        spectra={"f": f, "psd_accel": p_a, "psd_road": p_w, "h1": h1, "coherence": coh},
+    )
+
+
+@dataclass(frozen=True)
+class Stat:
+    """Mean over repeats with its 95 % confidence half-width (nan for one run)."""
+
+    mean: float
+    ci95: float
+    n: int
+    values: tuple[float, ...]
+
+
+def stat(values: list[float]) -> Stat:
+    """Mean and Student-t 95 % half-width."""
+    from scipy.stats import t as student
+
+    x = np.asarray(values, dtype=float)
+    if x.size < 2:
+        return Stat(float(x.mean()), math.nan, int(x.size), tuple(x.tolist()))
+    half = float(student.ppf(0.975, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
+    return Stat(float(x.mean()), half, int(x.size), tuple(x.tolist()))
+
+
+@dataclass
+class Comparison:
+    """Runs grouped by suspension, with per-metric statistics and changes vs the baseline."""
+
+    runs: list[RunSummary]
+    order: list[str]
+    baseline: str
+    stats: dict[str, dict[str, Stat]]
+    change_pct: dict[str, dict[str, float]]
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready: runs, groups (mean, ci95, n, values in SI) and changes (%)."""
+        return {
+            "baseline": self.baseline,
+            "suspensions": self.order,
+            "runs": [
+                {
+                    "bag": str(r.path),
+                    "suspension": r.suspension,
+                    "seed": r.seed,
+                    "road": r.road,
+                    "road_fit_class": r.road_fit.road_class,
+                    **r.values,
+                }
+                for r in self.runs
+            ],
+            "groups": {
+                s: {
+                    k: {
+                        "mean": v.mean,
+                        "ci95": None if math.isnan(v.ci95) else v.ci95,
+                        "n": v.n,
+                        "values": list(v.values),
+                    }
+                    for k, v in d.items()
+                }
+                for s, d in self.stats.items()
+            },
+            "change_pct_vs_baseline": self.change_pct,
+        }
+
+
+def compare(runs: list[RunSummary], baseline: str | None = None) -> Comparison:
+    """Group, check the common-road rule, and compute statistics and changes."""
+    if not runs:
+        raise VbenchError("nothing to compare")
+    roads = {(r.road.split(",")[0], round(r.speed_kmh, 3)) for r in runs}
+    if len(roads) > 1:
+        raise VbenchError(f"runs on different roads cannot be compared: {sorted(roads)}")
+    order: list[str] = []
+    for r in runs:
+        if r.suspension not in order:
+            order.append(r.suspension)
+    seeds = {s: sorted(r.seed for r in runs if r.suspension == s) for s in order}
+    if len({tuple(v) for v in seeds.values()}) > 1:
+        raise VbenchError(f"suspensions were not run on the same road seeds: {seeds}")
+    base = baseline or ("hp_original" if "hp_original" in order else order[0])
+    if base not in order:
+        raise VbenchError(f"baseline {base!r} is not among the runs ({', '.join(order)})")
+    stats = {s: {m.key: stat([r.values[m.key] for r in runs if r.suspension == s])
+                 for m in METRICS} for s in order}  # fmt: skip
+    change = {
+        s: {m.key: 100.0 * (stats[s][m.key].mean - stats[base][m.key].mean)
+            / stats[base][m.key].mean if stats[base][m.key].mean else math.nan
+            for m in METRICS}
+        for s in order
+    }  # fmt: skip
+    return Comparison(runs, order, base, stats, change)
+
+
+def _fmt(x: float, m: Metric) -> str:
+    v = x * m.scale
+    return f"{v:.{m.digits}g}"
+
+
+def table(c: Comparison, markdown: bool = False) -> str:
+    """Table 9 layout: a row per metric, a column per suspension, changes vs the baseline."""
+    head = ["metric", *c.order]
+    rows = []
+    for m in METRICS:
+        cells = [f"{m.label} ({m.unit})"]
+        for s in c.order:
+            st = c.stats[s][m.key]
+            cell = _fmt(st.mean, m)
+            if not math.isnan(st.ci95):
+                cell += f" ± {_fmt(st.ci95, m)}"
+            if s != c.baseline and m.key in HEADLINE:
+                cell += f" ({c.change_pct[s][m.key]:+.1f} %)"
+            cells.append(cell)
+        rows.append(cells)
+    fits = ["Road class, fitted"] + [
+        "/".join(sorted({r.road_fit.road_class for r in c.runs if r.suspension == s}))
+        for s in c.order
+    ]
+    rows.append(fits)
+    n = ["Runs (seeds)"] + [
+        f"{c.stats[s]['rms_accel'].n} ({', '.join(r.seed for r in c.runs if r.suspension == s)})"
+        for s in c.order
+    ]
+    rows.append(n)
+    if markdown:
+        lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        lines += ["| " + " | ".join(r) + " |" for r in rows]
+        return "\n".join(lines)
+    widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
+    out = ["  ".join(h.ljust(w) for h, w in zip(head, widths, strict=True))]
+    out.append("  ".join("-" * w for w in widths))
+    out += ["  ".join(x.ljust(w) for x, w in zip(r, widths, strict=True)) for r in rows]
+    return "\n".join(out)

@@ -1,0 +1,567 @@
+"""Recorded runs side by side in the Rerun viewer (``vbench view``): builds and logs; no ROS.
+
+Every bag goes into one recording (application id ``vbench``) with a blueprint that overlays
+the runs. ``<run>`` is the run's name (``run_names``): the suspension name by default, with
+``_seed<seed>`` added where two runs would share a name (then ``_2``, ``_3``, ... if needed),
+reduced to ``[A-Za-z0-9_.-]``.
+
+| entity path | archetype | index | content (unit) |
+| --- | --- | --- | --- |
+| /runs/<run>/road | Scalars | sample_time | road w: actuator setpoint position (m) |
+| /runs/<run>/actuator | Scalars | sample_time | actuator feedback position (m) |
+| /runs/<run>/sprung_accel | Scalars | sample_time | sprung-mass vertical acceleration (m/s²) |
+| /runs/<run>/deflection | Scalars | sample_time | pull-wire, window mean removed (m) |
+| /runs/<run>/tyre_load | Scalars | sample_time | tyre load from the pull-rod, mean removed (N) |
+| /runs/<run>/psd/sprung_accel | BarChart | f (Hz) | PSD of the sprung accel. ((m/s²)²/Hz) |
+| /runs/<run>/psd/road | BarChart | f (Hz) | PSD of the road setpoint (m²/Hz) |
+| /runs/<run>/transmissibility | BarChart | f (Hz) | abs(H1), road to sprung acceleration (1) |
+| /info/<run> | TextDocument | static | the run's metadata (markdown) |
+| /comparison | TextDocument | static | the three RMS indicators per run (markdown) |
+
+Each time-series entity also holds a static SeriesLines (the run's name and colour, the same
+colour in every view). Means are removed over the analysis window, so the RMS of a plotted
+series over that window is its indicator in ``/comparison``. The tyre load is
+``analysis.metrics.tyre_load_from_rod`` with k_t and c_t from the run's metadata.
+
+Blueprint (sent with the recording): one TimeSeriesView per time-series quantity, the runs
+overlaid; a BarChartView per spectrum; tabs with the comparison and each run's info page.
+
+Output: with ``--save`` an .rrd file; without, the native viewer (``rerun`` beside this
+interpreter, else on PATH) is started detached on port ``VIEWER_PORT``, or the one already
+listening there is reused. No display, or a viewer that exits at start, is a ``ViewerError``.
+
+Indexes. ``sample_time`` is a duration timeline: the sample stamp minus the stamp of the run's
+first setpoint sample (sample index 0), so runs recorded at different times overlay. Spectra are
+not put on a timeline: a Rerun 0.41 TimeSeriesView plots against the one timeline selected in the
+time panel, so a ``frequency_hz`` timeline would blank either the time views or the spectrum
+views. They are static BarCharts whose abscissa is the frequency (Hz), one bar per Welch bin
+(bar width = bin spacing), from 2 Δf (outside the Hann main lobe around 0 Hz) to
+``SPECTRUM_MAX_HZ``.
+
+Spectra and the transmissibility are taken over the analysis window of ``analysis.metrics``
+(the stationary run after the settle time), on full-rate data: Welch, Hann window, 50 % overlap,
+segments of ``SEGMENT_SAMPLES`` or the largest power of two that is at most half the window.
+The transmissibility is the H1 estimate ``S_xa / S_xx`` from the road acceleration x (the second
+difference of the road setpoint w) to the sprung acceleration a: dimensionless, 1 for a rigid
+link; only bins with coherence >= ``MIN_COHERENCE`` are kept (so none above the road's band).
+The setpoint is the noise-free input H1 assumes; the estimate includes the actuator's tracking.
+
+Decimation (``--decimate N``) keeps every Nth sample of the time series only (no anti-alias
+filter: it is for display). Default: 1 with ``--save``; for the live viewer, the smallest N that
+keeps each series at or under ``LIVE_MAX_POINTS`` points.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import math
+import os
+import re
+import shutil
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from analysis.bagread import Bag, BagReadError
+from analysis.metrics import RunMetrics, Window
+from bench_nodes import contract
+from bench_nodes.errors import VbenchError
+
+if TYPE_CHECKING:
+    import rerun as rr
+    import rerun.blueprint as rrb
+
+APPLICATION_ID = "vbench"
+TIMELINE = "sample_time"
+SPECTRUM_MAX_HZ = 30.0  # above wheel hop (~10 Hz) and the road band at bench speeds
+SEGMENT_SAMPLES = 4096  # 4.1 s at 1 kHz: 0.24 Hz bins
+MIN_COHERENCE = 0.5  # transmissibility bins below it are dropped
+LIVE_MAX_POINTS = 200_000
+VIEWER_PORT = 9876  # the Rerun SDK's default: a viewer already listening there is reused
+VIEWER_START_S = 20.0
+VIEWER_GRACE_S = 1.0
+NAME_BY = ("suspension", "road", "seed", "bag")
+
+# Time-series quantities: (entity leaf, view title)
+QUANTITIES: tuple[tuple[str, str], ...] = (
+    ("road", "Road setpoint w (m)"),
+    ("actuator", "Actuator feedback position (m)"),
+    ("sprung_accel", "Sprung-mass acceleration (m/s²)"),
+    ("deflection", "Suspension dynamic deflection (m)"),
+    ("tyre_load", "Tyre dynamic load (N)"),
+)
+SPECTRA: tuple[tuple[str, str], ...] = (
+    ("psd/sprung_accel", "PSD sprung acceleration ((m/s²)²/Hz) vs f (Hz)"),
+    ("psd/road", "PSD road setpoint (m²/Hz) vs f (Hz)"),
+    ("transmissibility", "Transmissibility road → sprung acceleration (1) vs f (Hz)"),
+)
+PALETTE: tuple[tuple[int, int, int], ...] = (
+    (31, 119, 180),
+    (255, 127, 14),
+    (44, 160, 44),
+    (214, 39, 40),
+    (148, 103, 189),
+    (140, 86, 75),
+    (227, 119, 194),
+    (127, 127, 127),
+)
+_LONG_KEYS = ("suspension_yaml",)  # shown as a YAML block on the info page
+
+
+class ViewerError(VbenchError):
+    """The Rerun viewer cannot be started, or the recording cannot be written."""
+
+
+@dataclass(frozen=True)
+class Spectrum:
+    """A one-sided spectrum: bin frequencies (Hz) and values (unit of the quantity)."""
+
+    freq_hz: np.ndarray
+    value: np.ndarray
+
+
+@dataclass(frozen=True)
+class RunView:
+    """One run, ready to log: time series on their sample stamps, spectra and metadata."""
+
+    name: str
+    bag_path: Path
+    run: dict[str, str]
+    fs_hz: int
+    window: Window
+    metrics: RunMetrics
+    series: dict[str, tuple[np.ndarray, np.ndarray]]  # leaf -> (time since t0 (ns), values)
+    spectra: dict[str, Spectrum]  # leaf -> spectrum
+
+
+def welch_segment(n: int) -> int:
+    """Welch segment length (samples) for a record of ``n`` samples."""
+    if n < 16:
+        raise ValueError(f"{n} samples are too few for a spectrum")
+    return min(SEGMENT_SAMPLES, 1 << int(math.log2(n // 2)))
+
+
+def psd(x: np.ndarray, fs_hz: float) -> Spectrum:
+    """One-sided Welch PSD of ``x`` (unit²/Hz) over the bins that ``vbench view`` shows."""
+    from scipy.signal import welch
+
+    f, p = welch(x, fs=fs_hz, nperseg=welch_segment(x.size), detrend="constant")
+    keep = _band(f)
+    return Spectrum(f[keep], p[keep])
+
+
+def _band(f: np.ndarray) -> np.ndarray:
+    """Bins from 2 Δf (outside the Hann main lobe around 0 Hz) up to ``SPECTRUM_MAX_HZ``."""
+    return (f >= 2 * f[1]) & (f <= SPECTRUM_MAX_HZ)
+
+
+def transmissibility(road_m: np.ndarray, accel_mps2: np.ndarray, fs_hz: float) -> Spectrum:
+    """abs(H1), H1 = S_xa / S_xx from road acceleration x to sprung acceleration a: unitless.
+
+    x is the second central difference of the road ``road_m`` (m) times fs², within 0.3 % of the
+    true second derivative up to 30 Hz at 1 kHz. (H1 from w itself, divided by (2πf)², scatters
+    more at low f on roads whose displacement spectrum falls as 1/f².) Only bins with a
+    coherence of at least ``MIN_COHERENCE`` are kept: above the road's band the input carries
+    no power and the ratio is noise.
+    """
+    from scipy.signal import csd, welch
+
+    x = np.diff(road_m, 2) * fs_hz**2
+    a = accel_mps2[1:-1]
+    n = welch_segment(x.size)
+    f, s_xx = welch(x, fs=fs_hz, nperseg=n, detrend="constant")
+    _, s_aa = welch(a, fs=fs_hz, nperseg=n, detrend="constant")
+    _, s_xa = csd(x, a, fs=fs_hz, nperseg=n, detrend="constant")
+    with np.errstate(divide="ignore", invalid="ignore"):
+        coh = np.abs(s_xa) ** 2 / (s_xx * s_aa)
+        keep = _band(f) & (coh >= MIN_COHERENCE)
+        return Spectrum(f[keep], np.abs(s_xa[keep] / s_xx[keep]))
+
+
+def _safe(name: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", name).strip("_") or "run"
+
+
+def run_names(bags: Sequence[Bag], name_by: str = "suspension") -> list[str]:
+    """Entity-path names of the runs: ``name_by`` (a metadata key, or ``bag`` for the folder),
+    then ``_seed<seed>`` where names clash, then ``_2``, ``_3``, ... where they still do."""
+    if name_by not in NAME_BY:
+        raise ValueError(f"name_by must be one of {NAME_BY}, got {name_by!r}")
+
+    def base(b: Bag) -> str:
+        if name_by == "bag":
+            folder = b.path.parent if b.path.suffix == ".mcap" else b.path
+            return _safe(folder.name)
+        return _safe(b.run.get(name_by, "") or "run")
+
+    names = [base(b) for b in bags]
+    names = [
+        f"{n}_seed{_safe(b.run.get('seed', '?'))}" if names.count(n) > 1 and name_by != "seed"
+        else n
+        for n, b in zip(names, bags, strict=True)
+    ]  # fmt: skip
+    out: list[str] = []
+    for n in names:
+        k, cand = 1, n
+        while cand in out:
+            k += 1
+            cand = f"{n}_{k}"
+        out.append(cand)
+    return out
+
+
+def _on_grid(stamps: np.ndarray, values: np.ndarray, t0: int, period: int, n: int) -> np.ndarray:
+    """Values at sample index (stamp - t0) // period, NaN where no sample arrived."""
+    k = (stamps - t0) // period
+    out = np.full(n, np.nan)
+    ok = (k >= 0) & (k < n)
+    out[k[ok]] = values[ok]
+    return out
+
+
+def prepare(bag: Bag, name: str) -> RunView:
+    """Everything ``vbench view`` logs for one bag.
+
+    Raises:
+        BagReadError: the bag lacks run metadata or samples in its analysis window.
+    """
+    from analysis.metrics import tyre_load_from_rod
+    from analysis.run_metrics import metrics_from_bag
+
+    rec = metrics_from_bag(bag)
+    fs = rec.fs_hz
+    kt = float(bag.run["tyre_stiffness_n_per_m"])
+    ct = float(bag.run["tyre_damping_n_s_per_m"])
+    sp_t = bag.stamps[contract.ACTUATOR_SETPOINT.name]
+    t0 = int(sp_t[0])
+    period = 1_000_000_000 // fs
+    win = rec.window
+
+    def in_window(stamps: np.ndarray) -> np.ndarray:
+        k = (stamps - t0) // period
+        return (k >= win.start) & (k < win.stop)
+
+    road = bag.fields[contract.ACTUATOR_SETPOINT.name]["position"][:, 0]
+    fb_t = bag.stamps[contract.ACTUATOR_FEEDBACK.name]
+    actuator = bag.fields[contract.ACTUATOR_FEEDBACK.name]["position"][:, 0]
+    acc_t = bag.stamps[contract.ACCELEROMETER.name]
+    accel = bag.fields[contract.ACCELEROMETER.name]["accel"][:, 2]
+    d_t = bag.stamps[contract.DISPLACEMENT.name]
+    disp = bag.fields[contract.DISPLACEMENT.name]["position"]
+    d_win = in_window(d_t)
+    wire = disp[:, 0] - np.mean(disp[d_win, 0])
+    load = tyre_load_from_rod(disp[:, 1], fs, kt, ct)
+    load = load - np.mean(load[d_win])
+    series = {
+        "road": (sp_t - t0, road),
+        "actuator": (fb_t - t0, actuator),
+        "sprung_accel": (acc_t - t0, accel),
+        "deflection": (d_t - t0, wire),
+        "tyre_load": (d_t - t0, load),
+    }
+    n_grid = rec.accel_z.size
+    road_w = _on_grid(sp_t, road, t0, period, n_grid)[win.slice]
+    acc_w = rec.accel_z[win.slice]
+    if np.isnan(road_w).any():
+        raise BagReadError(f"'{bag.path}': setpoint samples missing in the analysis window")
+    spectra = {
+        "psd/sprung_accel": psd(acc_w, fs),
+        "psd/road": psd(road_w, fs),
+        "transmissibility": transmissibility(road_w, acc_w, fs),
+    }
+    return RunView(name, bag.path, dict(bag.run), fs, win, rec.metrics, series, spectra)
+
+
+def comparison_markdown(runs: Sequence[RunView]) -> str:
+    """The three RMS indicators of each run, then what each run was, as markdown tables."""
+    lines = [
+        "# RMS indicators (analysis window, mean removed)",
+        "",
+        "| run | RMS sprung accel (m/s²) | RMS deflection (mm) | RMS tyre load (N) |",
+        "| --- | ---: | ---: | ---: |",
+    ]
+    for r in runs:
+        m = r.metrics
+        lines.append(
+            f"| {r.name} | {m.rms_accel_mps2:.4f} | {m.rms_deflection_m * 1e3:.3f} "
+            f"| {m.rms_tire_load_n:.1f} |"
+        )
+    lines += [
+        "",
+        "| run | suspension | road | speed (km/h) | seed | window (s) |",
+        "| --- | --- | --- | ---: | ---: | --- |",
+    ]
+    for r in runs:
+        speed = r.run.get("speed_kmh", "")
+        with contextlib.suppress(ValueError):
+            speed = f"{float(speed):.1f}"
+        win = f"{r.window.start / r.fs_hz:g}–{r.window.stop / r.fs_hz:g}"
+        lines.append(
+            f"| {r.name} | {r.run.get('suspension', '')} | {r.run.get('road', '')} | {speed} "
+            f"| {r.run.get('seed', '')} | {win} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def info_markdown(r: RunView) -> str:
+    """A run's metadata as markdown: short values in a table, the suspension YAML as a block."""
+    short = {k: v for k, v in r.run.items() if "\n" not in v and len(v) <= 120}
+    lines = [f"# {r.name}", "", f"bag: `{r.bag_path}`", "", "| key | value |", "| --- | --- |"]
+    lines += [f"| {k} | {v.replace('|', '/')} |" for k, v in sorted(short.items())]
+    for key in _LONG_KEYS:
+        if key in r.run and key not in short:
+            lines += ["", f"## {key}", "", "```yaml", r.run[key].rstrip(), "```"]
+    rest = sorted(k for k in r.run if k not in short and k not in _LONG_KEYS)
+    if rest:
+        lines += ["", "Also in the bag's `vbench.run` record: " + ", ".join(rest) + "."]
+    return "\n".join(lines) + "\n"
+
+
+def build_blueprint(names: Sequence[str]) -> rrb.Blueprint:
+    """Time-series views (runs overlaid), spectrum views, and the text pages.
+
+    View contents list ``/runs/<run>/<quantity>`` for every run: Rerun 0.41 queries support a
+    ``/**`` suffix only, no ``*`` inside a path.
+    """
+    import rerun.blueprint as rrb
+
+    legend = rrb.PlotLegend(visible=True)
+    time_views = [
+        rrb.TimeSeriesView(
+            origin="/runs",
+            contents=[f"/runs/{n}/{leaf}" for n in names],
+            name=title,
+            plot_legend=legend,
+        )
+        for leaf, title in QUANTITIES
+    ]
+    spectrum_views = [
+        rrb.BarChartView(
+            origin="/runs",
+            contents=[f"/runs/{n}/{leaf}" for n in names],
+            name=title,
+            plot_legend=legend,
+        )
+        for leaf, title in SPECTRA
+    ]
+    texts = [rrb.TextDocumentView(origin="/comparison", name="RMS comparison")]
+    texts += [rrb.TextDocumentView(origin=f"/info/{n}", name=f"info: {n}") for n in names]
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Vertical(*time_views, name="time histories"),
+            rrb.Vertical(*spectrum_views, rrb.Tabs(*texts, active_tab=0), name="spectra"),
+            column_shares=[3, 2],
+        ),
+        rrb.TimePanel(state="collapsed", timeline=TIMELINE, play_state="paused"),
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
+    )
+
+
+def log_runs(rec: rr.RecordingStream, runs: Sequence[RunView], decimate: int) -> None:
+    """Log every run (columnar, every ``decimate``-th sample) and the comparison page."""
+    import rerun as rr
+
+    if decimate < 1:
+        raise ValueError(f"decimate must be >= 1, got {decimate}")
+    for i, r in enumerate(runs):
+        color = PALETTE[i % len(PALETTE)]
+        for leaf, _ in QUANTITIES:
+            path = f"/runs/{r.name}/{leaf}"
+            t_ns, values = r.series[leaf]
+            rec.log(path, rr.SeriesLines(colors=[color], names=[r.name]), static=True)
+            rec.send_columns(
+                path,
+                indexes=[rr.TimeColumn(TIMELINE, duration=t_ns[::decimate].astype("m8[ns]"))],
+                columns=rr.Scalars.columns(scalars=np.ascontiguousarray(values[::decimate])),
+            )
+        for leaf, _ in SPECTRA:
+            s = r.spectra[leaf]
+            width = float(np.median(np.diff(s.freq_hz))) if s.freq_hz.size > 1 else 1.0
+            rec.log(
+                f"/runs/{r.name}/{leaf}",
+                rr.BarChart(
+                    s.value, abscissa=s.freq_hz, widths=np.full(s.value.size, width), color=color
+                ),
+                static=True,
+            )
+        rec.log(
+            f"/info/{r.name}",
+            rr.TextDocument(info_markdown(r), media_type=rr.MediaType.MARKDOWN),
+            static=True,
+        )
+    rec.log(
+        "/comparison",
+        rr.TextDocument(comparison_markdown(runs), media_type=rr.MediaType.MARKDOWN),
+        static=True,
+    )
+
+
+def default_decimate(runs: Sequence[RunView], save: bool) -> int:
+    """1 with --save; else the smallest N keeping each series <= ``LIVE_MAX_POINTS`` points."""
+    if save or not runs:
+        return 1
+    longest = max(t.size for r in runs for t, _ in r.series.values())
+    return max(1, math.ceil(longest / LIVE_MAX_POINTS))
+
+
+def viewer_executable() -> str:
+    """The ``rerun`` viewer next to this interpreter, else on PATH.
+
+    Raises:
+        ViewerError: no display (Linux: neither DISPLAY nor WAYLAND_DISPLAY set), or no viewer.
+    """
+    if sys.platform.startswith("linux") and not (
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    ):
+        raise ViewerError("no display for the Rerun viewer (DISPLAY unset); use --save FILE.rrd")
+    exe = Path(sys.executable).parent / "rerun"
+    if exe.exists():
+        return str(exe)
+    found = shutil.which("rerun")
+    if found is None:
+        raise ViewerError("no Rerun viewer ('rerun') found; install rerun-sdk or use --save")
+    return found
+
+
+def _port_open(port: int) -> bool:
+    with socket.socket() as s:
+        s.settimeout(0.2)
+        return s.connect_ex(("127.0.0.1", port)) == 0
+
+
+def _last_error(log: Path) -> str:
+    text = re.sub(r"\x1b\[[0-9;]*m", "", log.read_text(errors="replace"))
+    lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
+    errors = [ln for ln in lines if "error" in ln.lower()]
+    return (errors or lines or ["no output"])[-1]
+
+
+def spawn_viewer(exe: str, port: int = VIEWER_PORT) -> None:
+    """Start the Rerun viewer, detached, unless one already listens on ``port`` (then reuse it).
+
+    Unlike ``rr.spawn``, its output goes to a log file (``vbench-rerun-viewer-<port>.log`` in
+    the temp folder), and a viewer that dies at start (no usable display or GPU) is reported.
+
+    Raises:
+        ViewerError: the viewer exited, or did not listen within ``VIEWER_START_S``.
+    """
+    if _port_open(port):
+        return
+    log = Path(tempfile.gettempdir()) / f"vbench-rerun-viewer-{port}.log"
+    with open(log, "wb") as fh:
+        proc = subprocess.Popen(
+            [exe, "--port", str(port), "--expect-data-soon"],
+            stdin=subprocess.DEVNULL,
+            stdout=fh,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+            env=dict(os.environ, RERUN_APP_ONLY="true"),
+        )
+    start = time.monotonic()
+    listening: float | None = None
+    while True:
+        if proc.poll() is not None:
+            raise ViewerError(f"the Rerun viewer exited at start: {_last_error(log)} (log {log})")
+        now = time.monotonic()
+        if listening is None and _port_open(port):
+            listening = now
+        # its server listens first; the window opens just after, or the viewer exits at once
+        if listening is not None and now - listening >= VIEWER_GRACE_S:
+            return
+        if now - start > VIEWER_START_S:
+            proc.kill()
+            raise ViewerError(f"the Rerun viewer did not start within {VIEWER_START_S:g} s")
+        time.sleep(0.05)
+
+
+def view(
+    bags: Sequence[str | Path],
+    save: Path | None = None,
+    decimate: int | None = None,
+    name_by: str = "suspension",
+    force: bool = False,
+) -> list[RunView]:
+    """Load the bags and log them as one recording to ``save`` (.rrd) or a spawned viewer.
+
+    Raises:
+        BagReadError: a bag is missing, corrupt or lacks run metadata.
+        ViewerError: no viewer can be started, or ``save`` cannot be written.
+    """
+    from analysis.bagread import load
+
+    loaded = [load(p) for p in bags]
+    runs = [prepare(b, n) for b, n in zip(loaded, run_names(loaded, name_by), strict=True)]
+    n = decimate if decimate is not None else default_decimate(runs, save is not None)
+    if save is not None:
+        if save.exists() and not force:
+            raise ViewerError(f"'{save}' exists; refusing to overwrite it (use --force)")
+        if not save.parent.is_dir():
+            raise ViewerError(f"cannot write '{save}': no folder '{save.parent}'")
+    else:
+        spawn_viewer(viewer_executable())
+
+    import rerun as rr
+
+    rec = rr.RecordingStream(APPLICATION_ID)
+    if save is not None:
+        rec.save(save)
+    else:
+        rec.connect_grpc(f"rerun+http://127.0.0.1:{VIEWER_PORT}/proxy")
+    rec.send_recording_name(" vs ".join(r.name for r in runs))
+    rec.send_blueprint(build_blueprint([r.name for r in runs]))
+    log_runs(rec, runs, n)
+    try:
+        rec.flush(timeout_sec=VIEWER_START_S)
+    except RuntimeError as exc:  # the bindings' error when the viewer does not take the data
+        raise ViewerError(f"the Rerun viewer did not take the recording: {exc}") from None
+    if save is not None:
+        rec.disconnect()  # closes the file sink: writes the footer
+    return runs
+
+
+def register(sub: Any) -> None:
+    """Add the ``view`` command."""
+    p = sub.add_parser("view", help="show recorded runs overlaid in the Rerun viewer")
+    p.add_argument("bags", nargs="+", type=Path, metavar="BAG", help="bag folders or .mcap files")
+    p.add_argument("--save", type=Path, metavar="FILE.rrd", help="write a .rrd instead of viewing")
+    p.add_argument("--force", action="store_true", help="overwrite an existing --save file")
+    p.add_argument(
+        "--decimate",
+        type=_positive_int,
+        metavar="N",
+        help=f"keep every Nth sample of the time series (default 1 with --save; live: the "
+        f"smallest N that keeps {LIVE_MAX_POINTS} points per series)",
+    )
+    p.add_argument(
+        "--name-by", choices=NAME_BY, default="suspension", help="run name (default suspension)"
+    )
+    p.set_defaults(func=cmd_view)
+
+
+def _positive_int(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {n}")
+    return n
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    """``vbench view``."""
+    runs = view(args.bags, args.save, args.decimate, args.name_by, args.force)
+    names = ", ".join(r.name for r in runs)
+    where = f"wrote '{args.save}'" if args.save is not None else "sent to the Rerun viewer"
+    print(f"{where}: {len(runs)} run(s): {names}")
+    return 0

@@ -1,0 +1,599 @@
+"""ROS 2 replay node: republishes a bag's raw CDR messages with their recorded timing.
+
+Wiring only; reading the bag window (:func:`load_window`) and the pacing clock
+(:class:`Pacer`) are the pure parts of this module (no rclpy in them).
+
+- one publisher per replayed channel, with the channel's type (its schema name) and its original
+  QoS: the channel's ``offered_qos_profiles`` metadata, else the contract's QoS;
+- the bytes are published as recorded (no deserialisation); the schedule is each message's
+  recorded **log time** (receive time) relative to the window start, scaled by ``1 / rate`` and
+  paced on ``time.monotonic`` with catch-up: a late message goes out at once, none is dropped;
+- ``start_s`` / ``duration_s`` select a window relative to the bag's first message, ``topics`` a
+  subset, ``loop`` repeats the window (each pass as long as the window) until SIGINT/SIGTERM;
+- ``clock`` publishes rosgraph_msgs/Clock on ``/clock`` at ``clock_hz`` with the bag time;
+- when stdin is a terminal, space (or ``p`` + Enter without cbreak) pauses and resumes; paused
+  time does not count;
+- ``wait_subscribers`` > 0: nothing is published before every replayed publisher has that many
+  matched subscriptions (``wait_timeout_s``; /clock is not waited for).
+
+Safety: ``/vbench/estop`` is only replayed when ``topics`` names it. A recorded e-stop replayed
+onto a live bench would trip it (it is latched: every node that joins later sees it too), and a
+recorded ``false`` could be taken for the operator's word. The other topics are the live contract
+topics too (a replayed setpoint drives an actuator that listens): replay in a ROS domain of its
+own, or with the bench stopped.
+
+The window's messages are held in memory (about the uncompressed size of the window), so the
+publishing loop never stalls on decompression. Prints one JSON line at the end:
+``{"published": {topic: n}, "duration_s": ...}`` (duration excludes paused time).
+
+Exit code: 0 after the last message (or when stopped by a signal: ``"stopped": true``), 2 for bad
+parameters, a bad bag or subscribers that never came.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib
+import json
+import os
+import select
+import sys
+import threading
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+from builtin_interfaces.msg import Time
+from rclpy.duration import Duration
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+
+from bench_nodes import contract
+from bench_nodes.bag import RecordingError
+from bench_nodes.errors import VbenchError
+from bench_nodes.spinning import run_node
+
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+CLOCK_TOPIC = "/clock"
+DEFAULT_QOS = contract.QosSpec("reliable", "volatile", 1000)
+"""QoS of a channel that is neither described in the bag nor in the contract."""
+SETTLE_S = 0.2  # after the matches: let discovery finish in both directions
+ACK_TIMEOUT_S = 10.0
+MAX_SLEEP_S = 0.05  # longest sleep between checks of stop and pause
+MIN_PERIOD_NS = 1_000_000  # a looped one-message window repeats every 1 ms, not in a busy loop
+
+
+@dataclass(frozen=True)
+class ReplayChannel:
+    """One replayed topic: name, ROS type (``pkg/msg/Type``) and the QoS to publish with."""
+
+    name: str
+    msg_type: str
+    qos: contract.QosSpec
+
+
+@dataclass(frozen=True)
+class Window:
+    """The messages of one pass, in log-time order.
+
+    ``offsets_ns[i]`` is message i's log time minus ``start_ns`` (ns, bag time), ``channel[i]``
+    its index into ``channels``, ``data[i]`` its CDR bytes. ``period_ns`` is the length of one
+    pass: to the window's end (or the bag's last message, if sooner), at least to the last
+    offset and 1 ms.
+    """
+
+    channels: tuple[ReplayChannel, ...]
+    offsets_ns: list[int]
+    channel: list[int]
+    data: list[bytes]
+    start_ns: int
+    period_ns: int
+
+
+def mcap_file(path: Path) -> Path:
+    """The MCAP file of a bag folder (its first ``*.mcap``), or the file itself."""
+    if path.is_dir():
+        files = sorted(path.glob("*.mcap"))
+        if not files:
+            raise RecordingError(f"'{path}' holds no .mcap file")
+        return files[0]
+    if not path.exists():
+        raise RecordingError(f"bag '{path}' not found")
+    return path
+
+
+def _policy(value: Any, names: dict[int, str]) -> str:
+    # rosbag2 writes the policy names; before version 9 (and some tools) it wrote the rmw enums
+    return names.get(value, "") if isinstance(value, int) else str(value).lower()
+
+
+def qos_from_offered(text: str) -> contract.QosSpec | None:
+    """The QoS to republish with, from a channel's ``offered_qos_profiles`` YAML.
+
+    As rosbag2's player adapts them: reliable only if every recorded publisher offered it,
+    transient_local likewise, depth the largest offered (keep_all or depth 0: DEFAULT_QOS's).
+    Returns None when the text holds no usable profile.
+    """
+    try:
+        profiles = yaml.safe_load(text)
+    except yaml.YAMLError:
+        return None
+    if not isinstance(profiles, list) or not profiles:
+        return None
+    rel, dur, depths = [], [], []
+    for p in profiles:
+        if not isinstance(p, dict):
+            return None
+        rel.append(_policy(p.get("reliability"), {1: "reliable", 2: "best_effort"}))
+        dur.append(_policy(p.get("durability"), {1: "transient_local", 2: "volatile"}))
+        keep_all = _policy(p.get("history"), {1: "keep_last", 2: "keep_all"}) == "keep_all"
+        depth = p.get("depth", 0)
+        depths.append(0 if keep_all or not isinstance(depth, int) else depth)
+    return contract.QosSpec(
+        "reliable" if all(r == "reliable" for r in rel) else "best_effort",
+        "transient_local" if all(d == "transient_local" for d in dur) else "volatile",
+        max(depths) or DEFAULT_QOS.depth,
+    )
+
+
+def default_topics(available: Sequence[str]) -> list[str]:
+    """The topics replayed when none are named: every channel but the e-stop (see the module
+    docstring)."""
+    return [t for t in available if t != contract.ESTOP.name]
+
+
+def load_window(
+    path: Path, topics: Sequence[str] | None, start_s: float = 0.0, duration_s: float = 0.0
+) -> Window:
+    """Read the messages to replay from a bag folder or ``.mcap`` (raw bytes, no decoding).
+
+    Args:
+        path: bag folder or MCAP file.
+        topics: topics to replay; None for :func:`default_topics`.
+        start_s: window start after the bag's first message (s, bag time).
+        duration_s: window length (s, bag time); 0 for the rest of the bag.
+
+    Returns:
+        The window, sorted by log time (stable, so equal log times keep the file order).
+
+    Raises:
+        RecordingError: not found, not MCAP, truncated (suggests ``vbench bag recover``), an
+            unknown topic, a channel without a ROS 2 type, or an empty window.
+    """
+    from mcap.reader import make_reader
+
+    if not start_s >= 0.0:
+        raise RecordingError(f"start_s must be >= 0, got {start_s!r}")
+    if not duration_s >= 0.0:
+        raise RecordingError(f"duration_s must be > 0 (or 0 for the rest), got {duration_s!r}")
+    p = mcap_file(path)
+    truncated = f"'{p}' is truncated or corrupted; run 'vbench bag recover {path}'"
+    try:
+        with open(p, "rb") as fh:
+            if fh.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
+                raise RecordingError(f"'{p}' is not an MCAP file")
+            fh.seek(0)
+            reader = make_reader(fh)
+            summary = reader.get_summary()
+            if summary is None or summary.statistics is None:
+                raise RecordingError(truncated)
+            by_topic = {c.topic: c for c in summary.channels.values()}
+            chosen = (
+                default_topics(list(by_topic)) if topics is None else list(dict.fromkeys(topics))
+            )
+            unknown = [t for t in chosen if t not in by_topic]
+            if unknown:
+                raise RecordingError(
+                    f"topic '{unknown[0]}' is not in '{p}' (it has {', '.join(sorted(by_topic))})"
+                )
+            if not chosen:
+                raise RecordingError(f"'{p}' has no topic to replay (the e-stop only on request)")
+            contract_qos = {t.name: t.qos for t in contract.TOPICS}
+            channels: list[ReplayChannel] = []
+            index: dict[int, int] = {}
+            for name in chosen:
+                ch = by_topic[name]
+                schema = summary.schemas.get(ch.schema_id)
+                if ch.message_encoding != "cdr" or schema is None or schema.name.count("/") != 2:
+                    raise RecordingError(f"channel '{name}' of '{p}' is not a ROS 2 CDR channel")
+                qos = qos_from_offered(ch.metadata.get("offered_qos_profiles", ""))
+                index[ch.id] = len(channels)
+                channels.append(ReplayChannel(
+                    name, schema.name, qos or contract_qos.get(name, DEFAULT_QOS)))  # fmt: skip
+            first_ns = summary.statistics.message_start_time
+            start_ns = first_ns + round(start_s * 1e9)
+            end_ns = start_ns + round(duration_s * 1e9) if duration_s > 0 else None
+            rows: list[tuple[int, int, bytes]] = []
+            fh.seek(0)
+            for _, ch, msg in make_reader(fh).iter_messages(
+                topics=chosen, log_time_order=False, starting_at=start_ns, ending_before=end_ns
+            ):
+                rows.append((msg.log_time - start_ns, index[ch.id], msg.data))
+    except RecordingError:
+        raise
+    except Exception as exc:  # any decode error (McapError, zstd, struct, EOF): a damaged file
+        raise RecordingError(f"{truncated} ({type(exc).__name__})") from None
+    bag_end_ns = summary.statistics.message_end_time
+    if not rows:
+        span_s = (bag_end_ns - first_ns) * 1e-9
+        raise RecordingError(
+            f"no message of {', '.join(chosen)} from {start_s:g} s"
+            + (f" for {duration_s:g} s" if duration_s > 0 else "")
+            + f" (the bag spans {span_s:.3f} s)"
+        )
+    rows.sort(key=lambda r: r[0])
+    return Window(
+        channels=tuple(channels),
+        offsets_ns=[r[0] for r in rows],
+        channel=[r[1] for r in rows],
+        data=[r[2] for r in rows],
+        start_ns=start_ns,
+        period_ns=max(min(end_ns or bag_end_ns, bag_end_ns) - start_ns, rows[-1][0], MIN_PERIOD_NS),
+    )
+
+
+class Pacer:
+    """Maps bag offsets (ns) to ``time.monotonic_ns`` deadlines: scaled by ``1 / rate`` and
+    shifted by the time spent paused. Thread-safe."""
+
+    def __init__(self, rate: float) -> None:
+        self.rate = rate
+        self._lock = threading.Lock()
+        self._origin_ns: int | None = None
+        self._rebased_ns = 0  # monotonic time of the passes before this one
+        self._paused_ns = 0
+        self._paused_at: int | None = None
+        self._running = threading.Event()
+        self._running.set()
+
+    @property
+    def started(self) -> bool:
+        """Whether :meth:`start` was called."""
+        return self._origin_ns is not None
+
+    @property
+    def paused(self) -> bool:
+        """Whether the replay is paused."""
+        return self._paused_at is not None
+
+    def start(self, now_ns: int) -> None:
+        """Offset 0 is due at ``now_ns``."""
+        with self._lock:
+            self._origin_ns, self._paused_ns, self._rebased_ns = now_ns, 0, 0
+
+    def rebase(self, offset_ns: int) -> None:
+        """Start the next pass: what was due at ``offset_ns`` is now due at offset 0."""
+        with self._lock:
+            assert self._origin_ns is not None
+            self._origin_ns += round(offset_ns / self.rate)
+            self._rebased_ns += round(offset_ns / self.rate)
+
+    def deadline_ns(self, offset_ns: int) -> int:
+        """When the message at ``offset_ns`` is due (monotonic ns; meaningless while paused)."""
+        with self._lock:
+            assert self._origin_ns is not None
+            return self._origin_ns + round(offset_ns / self.rate) + self._paused_ns
+
+    def toggle(self, now_ns: int) -> bool:
+        """Pause or resume; returns whether it is now paused."""
+        with self._lock:
+            if self._paused_at is None:
+                self._paused_at = now_ns
+                self._running.clear()
+                return True
+            self._paused_ns += now_ns - self._paused_at
+            self._paused_at = None
+            self._running.set()
+            return False
+
+    def wait_running(self, timeout_s: float) -> bool:
+        """Block while paused (at most ``timeout_s``); returns whether it is running."""
+        return self._running.wait(timeout_s)
+
+    def played_ns(self, now_ns: int) -> int:
+        """Monotonic time played in this pass, paused time excluded (ns)."""
+        with self._lock:
+            if self._origin_ns is None:
+                return 0
+            until = self._paused_at if self._paused_at is not None else now_ns
+            return until - self._origin_ns - self._paused_ns
+
+    def total_played_ns(self, now_ns: int) -> int:
+        """Monotonic time played in every pass, paused time excluded (ns)."""
+        return self.played_ns(now_ns) + self._rebased_ns
+
+    def bag_offset_ns(self, now_ns: int) -> int:
+        """The bag time reached, as an offset into the current pass (ns)."""
+        return round(self.played_ns(now_ns) * self.rate)
+
+
+class Lateness:
+    """How late the messages went out (ns after their deadline): a histogram in 0.1 ms bins,
+    the last bin holding 1 s and more, so its memory does not grow with a looping replay."""
+
+    BIN_NS = 100_000
+    N_BINS = 10_001
+
+    def __init__(self) -> None:
+        self.bins = [0] * self.N_BINS
+        self.max_ns = 0
+
+    def add(self, late_ns: int) -> None:
+        """Count one message published ``late_ns`` after its deadline."""
+        self.bins[min(late_ns // self.BIN_NS, self.N_BINS - 1)] += 1
+        self.max_ns = max(self.max_ns, late_ns)
+
+    def quantile_ms(self, q: float) -> float:
+        """The q-quantile (0..1) of the lateness, to the bin's upper edge (ms)."""
+        total = sum(self.bins)
+        need, seen = q * total, 0
+        for i, n in enumerate(self.bins):
+            seen += n
+            if n and seen >= need:
+                return min((i + 1) * self.BIN_NS, self.max_ns) * 1e-6
+        return 0.0
+
+
+class PauseKeys:
+    """Toggles a :class:`Pacer` from the terminal: space or ``p`` in cbreak mode, else ``p`` +
+    Enter. Does nothing unless stdin is a TTY; :meth:`close` restores the terminal."""
+
+    def __init__(self, pacer: Pacer, stop: threading.Event) -> None:
+        self.pacer, self.stop = pacer, stop
+        self._saved: list[Any] | None = None
+        self._thread: threading.Thread | None = None
+        self._fd = sys.stdin.fileno() if sys.stdin is not None and sys.stdin.isatty() else -1
+
+    def open(self) -> None:
+        """Start listening (cbreak mode if the terminal allows it)."""
+        if self._fd < 0:
+            return
+        import termios
+        import tty
+
+        hint = "space"
+        try:
+            self._saved = termios.tcgetattr(self._fd)
+            tty.setcbreak(self._fd)
+        except (termios.error, OSError):
+            self._saved, hint = None, "p + Enter"
+        print(f"vbench_replay: {hint} pauses and resumes", file=sys.stderr)
+        self._thread = threading.Thread(target=self._listen, daemon=True)
+        self._thread.start()
+
+    def _listen(self) -> None:
+        while not self.stop.is_set():
+            ready, _, _ = select.select([self._fd], [], [], MAX_SLEEP_S)
+            if not ready:
+                continue
+            text = os.read(self._fd, 1 if self._saved is not None else 64).decode(errors="ignore")
+            if not text:
+                return  # end of input
+            if (" " in text or "p" in text.lower()) and self.pacer.started:
+                paused = self.pacer.toggle(time.monotonic_ns())
+                print(f"vbench_replay: {'paused' if paused else 'resumed'}", file=sys.stderr)
+
+    def close(self) -> None:
+        """Restore the terminal."""
+        if self._saved is not None:
+            import termios
+
+            with contextlib.suppress(termios.error, OSError):
+                termios.tcsetattr(self._fd, termios.TCSADRAIN, self._saved)
+            self._saved = None
+
+
+def _msg_class(msg_type: str) -> Any:
+    pkg, sub, name = msg_type.split("/")
+    try:
+        return getattr(importlib.import_module(f"{pkg}.{sub}"), name)
+    except (ImportError, AttributeError):
+        raise VbenchError(f"message type {msg_type} is not installed") from None
+
+
+class ReplayNode(Node):
+    """Republishes a bag window; see the module docstring."""
+
+    def __init__(self) -> None:
+        super().__init__("vbench_replay")
+        p = self.declare_parameters(
+            "",
+            [
+                ("bag", ""),
+                ("rate", 1.0),
+                ("loop", False),
+                ("topics", Parameter.Type.STRING_ARRAY),  # unset: every topic but the e-stop
+                ("start_s", 0.0),
+                ("duration_s", 0.0),  # 0: to the end of the bag
+                ("clock", False),
+                ("clock_hz", 100.0),
+                ("wait_subscribers", 0),
+                ("wait_timeout_s", 30.0),
+                ("pause_keys", True),
+            ],
+        )
+        v = {param.name: param.value for param in p}
+        if not v["bag"]:
+            raise VbenchError("parameter 'bag' (the bag folder or .mcap to replay) is required")
+        self.rate = float(v["rate"])
+        for key in ("rate", "clock_hz"):
+            if not float(v[key]) > 0.0:
+                raise VbenchError(f"{key} must be > 0, got {v[key]!r}")
+        if int(v["wait_subscribers"]) < 0:
+            raise VbenchError(f"wait_subscribers must be >= 0, got {v['wait_subscribers']}")
+        self.loop = bool(v["loop"])
+        self.wait_subscribers = int(v["wait_subscribers"])
+        self.wait_timeout_s = float(v["wait_timeout_s"])
+        self.pause_keys = bool(v["pause_keys"])
+        self.window = load_window(Path(v["bag"]), v["topics"], v["start_s"], v["duration_s"])
+        self.pubs = [
+            self.create_publisher(_msg_class(c.msg_type), c.name, contract.qos_profile(c.qos))
+            for c in self.window.channels
+        ]
+        self.counts = [0] * len(self.pubs)
+        self.pacer = Pacer(self.rate)
+        self.passes = 0
+        self.lateness = Lateness()
+        self.stopped = False
+        self.exit_code = 0
+        self.played_s = 0.0
+        self.clock_pub = None
+        if v["clock"]:
+            # as rosbag2's player (rclcpp::ClockQoS) and rclpy's time source expect it
+            self.clock_pub = self.create_publisher(
+                Clock, CLOCK_TOPIC, QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+            )
+            self.create_timer(1.0 / float(v["clock_hz"]), self.publish_clock)
+        w = self.window
+        self.get_logger().info(
+            f"{len(w.data)} messages on {len(w.channels)} topics, {w.period_ns * 1e-9:.3f} s of "
+            f"bag time at rate {self.rate:g}{' (loop)' if self.loop else ''}"
+        )
+
+    def publish_clock(self) -> None:
+        """Publish the bag time reached (frozen while paused) on /clock."""
+        if self.clock_pub is None or not self.pacer.started:
+            return
+        offset = min(self.pacer.bag_offset_ns(time.monotonic_ns()), self.window.period_ns)
+        sec, nsec = divmod(self.window.start_ns + max(0, offset), 1_000_000_000)
+        self.clock_pub.publish(Clock(clock=Time(sec=sec, nanosec=nsec)))
+
+    def wait_for_subscribers(self, stop: threading.Event) -> bool:
+        """Block until every replayed publisher has ``wait_subscribers`` matches (or timeout)."""
+        if self.wait_subscribers == 0:
+            return True
+        deadline = time.monotonic() + self.wait_timeout_s
+        while min(pub.get_subscription_count() for pub in self.pubs) < self.wait_subscribers:
+            if time.monotonic() > deadline or stop.is_set():
+                return False
+            time.sleep(0.01)
+        time.sleep(SETTLE_S)
+        return True
+
+    def _wait_due(self, offset_ns: int, stop: threading.Event) -> bool:
+        """Sleep until ``offset_ns`` is due (catch-up: returns at once when late); False when
+        stopped."""
+        while not stop.is_set():
+            if not self.pacer.wait_running(MAX_SLEEP_S):
+                continue  # paused
+            late = time.monotonic_ns() - self.pacer.deadline_ns(offset_ns)
+            if late >= 0:
+                self.lateness.add(late)
+                return True
+            time.sleep(min(-late * 1e-9, MAX_SLEEP_S))
+        return False
+
+    def play(self, stop: threading.Event) -> None:
+        """Publish every pass of the window on the recorded schedule (the worker thread)."""
+        w = self.window
+        keys = PauseKeys(self.pacer, stop) if self.pause_keys else None
+        try:
+            if not self.wait_for_subscribers(stop):
+                self.stopped = stop.is_set()
+                if not self.stopped:
+                    short = [c.name for c, pub in zip(self.window.channels, self.pubs, strict=True)
+                             if pub.get_subscription_count() < self.wait_subscribers]  # fmt: skip
+                    print(f"vbench_replay: fewer than {self.wait_subscribers} subscriber(s) on "
+                          f"{', '.join(short)} after {self.wait_timeout_s:g} s",
+                          file=sys.stderr)  # fmt: skip
+                    self.exit_code = 2
+                return
+            if keys is not None:
+                keys.open()
+            self.pacer.start(time.monotonic_ns())
+            while not self.stopped:
+                for offset, ch, data in zip(w.offsets_ns, w.channel, w.data, strict=True):
+                    if not self._wait_due(offset, stop):
+                        self.stopped = True
+                        break
+                    self.pubs[ch].publish(data)  # raw CDR bytes
+                    self.counts[ch] += 1
+                else:
+                    self.passes += 1
+                    if not self.loop:
+                        break
+                    self.pacer.rebase(w.period_ns)
+            self.played_s = self.pacer.total_played_ns(time.monotonic_ns()) * 1e-9
+            self._wait_acked(stop)
+        finally:
+            if keys is not None:
+                keys.close()
+            stop.set()
+
+    def _wait_acked(self, stop: threading.Event) -> None:
+        """Let reliable subscribers receive everything (bounded; a signal cuts it short)."""
+        deadline = time.monotonic() + ACK_TIMEOUT_S
+        for pub in self.pubs:
+            while not stop.is_set() and time.monotonic() < deadline:
+                if pub.wait_for_all_acked(Duration(seconds=0.2)):
+                    break
+
+    def summary(self) -> dict[str, Any]:
+        """What was published: per topic counts, played time (s, pauses excluded), and more."""
+        return {
+            "published": {
+                c.name: n for c, n in zip(self.window.channels, self.counts, strict=True)
+            },
+            "duration_s": round(self.played_s, 6),
+            "rate": self.rate,
+            "passes": self.passes,
+            "late_p99_ms": round(self.lateness.quantile_ms(0.99), 3),
+            "late_max_ms": round(self.lateness.max_ns * 1e-6, 3),
+            "stopped": self.stopped,
+        }
+
+
+def ros_argv(
+    bag: Path,
+    *,
+    rate: float = 1.0,
+    loop: bool = False,
+    topics: Sequence[str] | None = None,
+    start_s: float = 0.0,
+    duration_s: float | None = None,
+    clock: bool = False,
+    wait_subscribers: int = 0,
+    wait_timeout_s: float = 30.0,
+) -> list[str]:
+    """The node's command line for these settings (``vbench replay`` uses it)."""
+    values: dict[str, Any] = {
+        "bag": str(bag),
+        "rate": float(rate),
+        "loop": loop,
+        "start_s": float(start_s),
+        "duration_s": 0.0 if duration_s is None else float(duration_s),
+        "clock": clock,
+        "wait_subscribers": int(wait_subscribers),
+        "wait_timeout_s": float(wait_timeout_s),
+    }
+    if topics:
+        values["topics"] = list(topics)
+    args = ["vbench-replay", "--ros-args"]
+    for k, x in values.items():
+        args += ["-p", f"{k}:={json.dumps(x)}"]  # JSON is YAML: a path stays a string
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: ``vbench-replay --ros-args -p bag:=bags/run1 -p rate:=2.0``."""
+
+    def start(node: ReplayNode, stop: threading.Event) -> threading.Thread:
+        worker = threading.Thread(target=node.play, args=(stop,), daemon=True)
+        worker.start()
+        return worker
+
+    def finish(node: ReplayNode) -> int:
+        if node.exit_code == 0:
+            print(json.dumps(node.summary()), flush=True)
+        return node.exit_code
+
+    return run_node(ReplayNode, "vbench_replay", start=start, finish=finish, argv=argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,48 @@
+"""Peak, crest factor and saturation share against closed forms."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from analysis.indicators import crest_factor, peak, saturation_share
+
+
+def test_sine_peak_and_crest_factor() -> None:
+    t = np.arange(4000) / 1000.0  # 4 whole periods of 1 Hz; samples hit the crests
+    x = 3.0 + 2.0 * np.sin(2 * np.pi * t)
+    assert peak(x) == pytest.approx(2.0, rel=1e-12)
+    assert crest_factor(x) == pytest.approx(np.sqrt(2.0), rel=1e-9)
+
+
+def test_square_wave_crest_factor_is_one() -> None:
+    x = np.tile([1.5, 1.5, -0.5, -0.5], 250)  # mean 0.5, amplitude 1
+    assert peak(x) == pytest.approx(1.0)
+    assert crest_factor(x) == pytest.approx(1.0)
+
+
+def test_gaussian_crest_factor_is_larger() -> None:
+    x = np.random.default_rng(0).standard_normal(100_000)
+    assert 3.5 < crest_factor(x) < 6.0
+
+
+def test_saturation_share_bool_and_float() -> None:
+    flags = np.zeros(200, dtype=bool)
+    flags[:30] = True
+    assert saturation_share(flags) == pytest.approx(0.15)
+    assert saturation_share(flags.astype(float)) == pytest.approx(0.15)
+    assert saturation_share(np.ones(7)) == 1.0
+    assert saturation_share(np.zeros(7, dtype=np.int8)) == 0.0
+
+
+def test_bad_input_raises() -> None:
+    with pytest.raises(ValueError, match="constant signal"):
+        crest_factor(np.full(10, 2.0))
+    with pytest.raises(ValueError, match="non-empty"):
+        peak(np.array([]))
+    with pytest.raises(ValueError, match="NaN"):
+        peak(np.array([1.0, np.nan]))
+    with pytest.raises(ValueError, match="0/1"):
+        saturation_share(np.array([0.0, 0.5, 1.0]))
+    with pytest.raises(ValueError, match="non-empty"):
+        saturation_share(np.array([], dtype=bool))
