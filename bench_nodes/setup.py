@@ -31,6 +31,7 @@ setup(
             "recorder = bench_nodes.recorder:main",
             "supervisor = bench_nodes.supervisor:main",
             "replay = bench_nodes.replay:main",
+            "rerun_bridge = bench_nodes.rerun_bridge:main",
         ],
     },
 )

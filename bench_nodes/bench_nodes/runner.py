@@ -52,6 +52,7 @@ class RunSpec:
     sensors_file: str = ""
     envelope_file: str = ""
     total_samples: int = 0
+    rerun: dict[str, Any] | None = None  # the live Rerun bridge's parameters (url or save)
 
 
 @dataclass
@@ -246,6 +247,8 @@ def execute(spec: RunSpec, on_progress: Callable[[Progress], None] | None = None
                     raise VbenchError("no hardware bench publishing actuator feedback within 30 s")
                 time.sleep(0.1)
             subscribers = 3
+        if spec.rerun is not None:
+            procs.start("rerun", "vbench-rerun-bridge", _params("rerun_bridge", spec.rerun))
         # the recorder must see every stream publisher before the first sample is sent
         # (anything published before discovery is lost under VOLATILE durability): the road
         # node waits for the recorder's word (wait_recorder), so it can start at once
@@ -288,6 +291,7 @@ def execute(spec: RunSpec, on_progress: Callable[[Progress], None] | None = None
         final = {"vbench_sim_bench": _last_json(bench_out), "vbench_road": _last_json(road_out)}
         published.write_text(json.dumps(final))  # the publishers' own final counts
         procs.stop("supervisor")
+        rerun_out = procs.stop("rerun")[1] if spec.rerun is not None else ""
         rc, out = procs.stop("recorder", timeout=60)
         if rc != 0:
             raise VbenchError(f"recorder failed: {procs.log_tail('recorder')}")
@@ -297,6 +301,8 @@ def execute(spec: RunSpec, on_progress: Callable[[Progress], None] | None = None
         summary["wall_s"] = time.monotonic() - t_start
         summary["road_wall_s"] = t_road
         summary["road_exit"] = road.returncode
+        if spec.rerun is not None:
+            summary["rerun_logged"] = _last_json(rerun_out).get("logged", {})
         return summary
     finally:
         signal.signal(signal.SIGINT, old)

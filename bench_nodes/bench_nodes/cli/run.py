@@ -52,6 +52,11 @@ def _run_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--actuator-config", type=Path, help="actuator YAML (simulation)")
     g.add_argument("--sensors", type=Path, help="sensors YAML (simulation)")
     g.add_argument("--json", action="store_true", help="machine-readable summary on stdout")
+    g.add_argument("--rerun", nargs="?", const="rerun+http://127.0.0.1:9876/proxy", metavar="URL",
+                   help="stream the run, decimated, to a Rerun viewer (default: start or reuse "
+                        "one on localhost)")  # fmt: skip
+    g.add_argument("--rerun-save", type=Path, metavar="FILE.rrd",
+                   help="write the live Rerun stream to an .rrd instead")  # fmt: skip
 
 
 def git_describe() -> str:
@@ -141,7 +146,25 @@ def prepare(args: argparse.Namespace, suspension: str, bag: Path, spec: Any) -> 
         safety_file=str(args.safety or ""), vehicle_file=str(args.vehicle or ""),
         actuator_file=str(args.actuator_config or ""), sensors_file=str(args.sensors or ""),
         envelope_file=str(args.envelope or ""), total_samples=m_in + prof.n_samples + m_out,
+        rerun=_rerun_params(args, susp.name, veh, sen),
     )  # fmt: skip
+
+
+def _rerun_params(args: argparse.Namespace, name: str, veh: Any, sen: Any) -> dict | None:
+    """The live bridge's parameters, or None; starts (or reuses) a local viewer when asked."""
+    if args.rerun is None and args.rerun_save is None:
+        return None
+    params = {"name": name, "wire_offset_m": sen.wire_offset_m, "rod_offset_m": sen.rod_offset_m,
+              "tyre_stiffness_n_per_m": veh.tyre_stiffness_n_per_m}  # fmt: skip
+    if args.rerun_save is not None:
+        if args.rerun_save.exists():
+            raise VbenchError(f"'{args.rerun_save}' exists; refusing to overwrite it")
+        return {**params, "save": str(args.rerun_save.resolve())}
+    if args.rerun == "rerun+http://127.0.0.1:9876/proxy":
+        from analysis.rerun_view import spawn_viewer, viewer_executable
+
+        spawn_viewer(viewer_executable())  # a ViewerError (no display) is one line, exit 2
+    return {**params, "url": args.rerun}
 
 
 def _bag_name(suspension: str, spec: Any, seed: int) -> str:
