@@ -79,6 +79,7 @@ class RoadNode(Node):
                 ("wait_recorder", False),
                 ("answer_topic", "feedback"),
                 ("gate_window", 0),
+                ("wait_bench", False),
             ],
         )
         v = {param.name: param.value for param in p}
@@ -139,9 +140,15 @@ class RoadNode(Node):
         )
         self.create_service(Trigger, contract.ROAD_STOP_SERVICE, self._on_stop)
         self.fb_sub = None
-        self.wait_for = (["vbench_recorder"] if self.wait_recorder else []) + (
-            ["vbench_supervisor"] if self.window and v["answer_topic"] == "safety" else []
-        )  # the gate's answers need a supervisor that sees every stream from the first sample
+        safety = self.window and v["answer_topic"] == "safety"
+        # the gate's answers need a supervisor that sees every stream, and a simulated bench
+        # that sees the setpoints, from the first sample (another subscriber, say a probe, can
+        # make up min_subscribers while one of them is still unmatched)
+        self.wait_for = (
+            (["vbench_recorder"] if self.wait_recorder else [])
+            + (["vbench_supervisor"] if safety else [])
+            + (["vbench_sim_bench"] if v["wait_bench"] else [])
+        )
         if self.flow_window or self.wait_for:
             self.create_subscription(
                 DiagnosticArray, contract.STATUS.name, self._on_status,
@@ -165,7 +172,7 @@ class RoadNode(Node):
 
     def _on_status(self, msg: DiagnosticArray) -> None:
         for st in msg.status:
-            if st.name in ("vbench_recorder", "vbench_supervisor"):
+            if st.name in ("vbench_recorder", "vbench_supervisor", "vbench_sim_bench"):
                 pubs = [int(kv.value) for kv in st.values if kv.key.startswith("publishers:")]
                 # it has discovered every stream publisher (ours and the bench's)
                 self.ready[st.name] = bool(pubs) and min(pubs) >= 1

@@ -259,6 +259,7 @@ def execute(spec: RunSpec, on_progress: Callable[[Progress], None] | None = None
         road_params = dict(spec.road_params, wait_recorder=True, min_subscribers=subscribers,
                            envelope_file=spec.envelope_file,
                            answer_topic="feedback" if spec.hardware else "safety",
+                           wait_bench=not spec.hardware,
                            flow_window=0 if spec.realtime else spec.flow_window,
                            gate_window=gate if spec.realtime else 0)  # fmt: skip
         road = procs.start("road", "vbench-road-node", _params("road_node", road_params))

@@ -85,7 +85,7 @@ class BenchNode(Node):
         self.accel_pub = pub(contract.ACCELEROMETER, Imu)
         self.disp_pub = pub(contract.DISPLACEMENT, JointState)
         self.status_pub = pub(contract.STATUS, DiagnosticArray)
-        self.create_subscription(
+        self.setpoint_sub = self.create_subscription(
             JointState,
             contract.ACTUATOR_SETPOINT.name,
             self._on_setpoint,
@@ -176,6 +176,11 @@ class BenchNode(Node):
             KeyValue(key="mode", value=self.mode),
             KeyValue(key="samples", value=str(self.steps)),
             KeyValue(key="suspension", value=self.suspension.name),
+            # a lockstep road waits until the bench has matched its setpoint publisher
+            KeyValue(
+                key=f"publishers:{contract.ACTUATOR_SETPOINT.name}",
+                value=str(self.setpoint_sub.get_publisher_count()),
+            ),
         ]
         arr = DiagnosticArray(status=[st])
         arr.header.stamp = self.get_clock().now().to_msg()

@@ -25,7 +25,7 @@ class OneLineParser(argparse.ArgumentParser):
 def build_parser() -> argparse.ArgumentParser:
     """The full parser with every subcommand."""
     from analysis import rerun_view
-    from bench_nodes.cli import compare, road, run, simulate
+    from bench_nodes.cli import compare, optimise, road, run, simulate
 
     parser = OneLineParser(
         prog="vbench", description="vbench: quarter-car suspension test bench on ROS 2 Jazzy"
@@ -35,6 +35,7 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.register(sub)
     run.register(sub)
     compare.register(sub)
+    optimise.register(sub)
     rerun_view.register(sub)
     register_replay(sub)
     return parser

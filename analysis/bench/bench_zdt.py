@@ -1,0 +1,211 @@
+"""Benchmark: our NSGA-II and the paper's improved variant on ZDT1/2/3/6, beside pymoo.
+
+    .venv/bin/python analysis/bench/bench_zdt.py [--seeds 10] [--generations 3000] [--jobs 1]
+        [--problems zdt1,zdt2,zdt3,zdt6] [--algorithms ours-nsga2,ours-improved,...] [--json PATH]
+
+Settings of the paper's Sect. 3.1: population 50, 3000 generations, crossover probability 0.9,
+mutation probability 0.1 (here per variable), SBX and polynomial-mutation indices 20. Every
+algorithm gets the same operators and settings; pymoo's (0.6.2, a benchmark-only dependency)
+NSGA2 and SMSEMOA run when pymoo is importable, with its other defaults (duplicate elimination).
+
+Metrics of the final population's distinct non-dominated points against the 10 000-point true
+front: SP (pymoo's spacing, Table 6), GD (Eq. 18), IGD, HV at (1.1, 1.1); and wall time per run.
+The table gives mean ± sample sd over the seeds, and the paper's Table 6 SP for reference.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from typing import Any
+
+import numpy as np
+
+from analysis import nsga2, zdt
+
+PROBLEMS = ("zdt1", "zdt2", "zdt3", "zdt6")
+OURS = ("ours-nsga2", "ours-improved")
+PYMOO = ("pymoo-nsga2", "pymoo-smsemoa")
+METRICS = ("SP", "GD", "IGD", "HV", "time_s")
+# Table 6: SP mean and sigma over 10 runs, (NSGA-II, improved NSGA-II).
+PAPER_SP = {
+    "zdt1": ((0.01727, 0.00364), (0.01243, 0.00138)),
+    "zdt2": ((0.02143, 0.00508), (0.01561, 0.00210)),
+    "zdt3": ((0.01792, 0.00339), (0.01656, 0.00257)),
+    "zdt6": ((0.02359, 0.00764), (0.01807, 0.00292)),
+}
+
+
+def pymoo_version() -> str | None:
+    """pymoo's version, or None if it is not importable."""
+    try:
+        import pymoo
+    except ImportError:
+        return None
+    return str(pymoo.__version__)
+
+
+def _run_pymoo(name: str, algo: str, seed: int, cfg: dict[str, Any]) -> np.ndarray:
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.algorithms.moo.sms import SMSEMOA
+    from pymoo.core.problem import Problem as PymooProblem
+    from pymoo.operators.crossover.sbx import SBX
+    from pymoo.operators.mutation.pm import PM
+    from pymoo.optimize import minimize as pymoo_minimize
+
+    ours = zdt.problem(name)
+
+    class Wrapped(PymooProblem):
+        def __init__(self) -> None:
+            super().__init__(n_var=ours.n_var, n_obj=2, xl=ours.xl, xu=ours.xu)
+
+        def _evaluate(self, x: np.ndarray, out: dict[str, Any], *args: Any, **kw: Any) -> None:
+            out["F"] = ours.fn(x)[0]
+
+    cls = NSGA2 if algo == "pymoo-nsga2" else SMSEMOA
+    algorithm = cls(
+        pop_size=cfg["pop_size"],
+        crossover=SBX(prob=cfg["pc"], eta=cfg["eta_c"]),
+        mutation=PM(prob=1.0, prob_var=cfg["pm"], eta=cfg["eta_m"]),
+    )
+    res = pymoo_minimize(
+        Wrapped(), algorithm, ("n_gen", cfg["generations"]), seed=seed, verbose=False
+    )
+    return np.atleast_2d(res.F)
+
+
+def run_one(name: str, algo: str, seed: int, cfg: dict[str, Any]) -> dict[str, Any]:
+    """One run; returns its metrics (SP, GD, IGD, HV dimensionless, time_s in seconds)."""
+    t0 = time.perf_counter()
+    if algo in OURS:
+        res = nsga2.minimize(
+            zdt.problem(name),
+            "nsga2" if algo == "ours-nsga2" else "improved",
+            pop_size=cfg["pop_size"],
+            generations=cfg["generations"],
+            seed=seed,
+            pc=cfg["pc"],
+            pm=cfg["pm"],
+            eta_c=cfg["eta_c"],
+            eta_m=cfg["eta_m"],
+        )
+        F = res.front()[1]
+    else:
+        F = _run_pymoo(name, algo, seed, cfg)
+    elapsed = time.perf_counter() - t0
+    P = zdt.non_dominated(F)
+    pf = zdt.true_front(name)
+    return {
+        "problem": name,
+        "algorithm": algo,
+        "seed": seed,
+        "n_front": len(P),
+        "SP": zdt.spacing(P) if len(P) > 1 else float("nan"),
+        "GD": zdt.gd(P, pf),
+        "IGD": zdt.igd(P, pf),
+        "HV": zdt.hv(P),
+        "time_s": elapsed,
+    }
+
+
+def summarise(runs: list[dict[str, Any]]) -> dict[str, dict[str, dict[str, tuple[float, float]]]]:
+    """Mean and sample sd (0 for one seed) per problem, algorithm and metric."""
+    out: dict[str, dict[str, dict[str, tuple[float, float]]]] = {}
+    for r in runs:
+        out.setdefault(r["problem"], {}).setdefault(r["algorithm"], {})
+    for p, algos in out.items():
+        for a in algos:
+            rows = [r for r in runs if r["problem"] == p and r["algorithm"] == a]
+            for m in METRICS:
+                v = np.array([r[m] for r in rows], dtype=float)
+                sd = float(np.std(v, ddof=1)) if len(v) > 1 else 0.0
+                algos[a][m] = (float(np.mean(v)), sd)
+    return out
+
+
+def table(summary: dict[str, dict[str, dict[str, tuple[float, float]]]], algos: list[str]) -> str:
+    """Side-by-side text table; the last column is the paper's Table 6 SP (NSGA-II / improved)."""
+    w = 21
+    head = f"{'problem':8}{'metric':8}" + "".join(f"{a:>{w}}" for a in algos)
+    lines = [head + "   paper SP: NSGA-II / improved", "-" * (len(head) + 36)]
+    for p, by_algo in summary.items():
+        for i, m in enumerate(METRICS):
+            fmt = "{:.3f}" if m == "time_s" else "{:.5f}" if m != "HV" else "{:.4f}"
+            cells = ""
+            for a in algos:
+                mean, sd = by_algo.get(a, {}).get(m, (float("nan"), float("nan")))
+                cells += f"{fmt.format(mean) + ' ± ' + fmt.format(sd):>{w}}"
+            extra = ""
+            if m == "SP" and p in PAPER_SP:
+                (c, cs), (im, ims) = PAPER_SP[p]
+                extra = f"{c:.5f}±{cs:.5f} / {im:.5f}±{ims:.5f}"
+            lines.append(f"{p if i == 0 else '':8}{m:8}{cells}   {extra}".rstrip())
+        lines.append("")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--seeds", type=int, default=10, help="runs per algorithm (seeds 0..n-1)")
+    ap.add_argument("--generations", type=int, default=3000)
+    ap.add_argument("--pop-size", type=int, default=50)
+    ap.add_argument("--pc", type=float, default=0.9, help="crossover probability per pair")
+    ap.add_argument("--pm", type=float, default=0.1, help="mutation probability per variable")
+    ap.add_argument("--eta-c", type=float, default=20.0)
+    ap.add_argument("--eta-m", type=float, default=20.0)
+    ap.add_argument("--problems", default=",".join(PROBLEMS))
+    ap.add_argument("--algorithms", default=",".join(OURS + PYMOO))
+    ap.add_argument("--jobs", type=int, default=1, help="runs in parallel processes")
+    ap.add_argument("--json", metavar="PATH", help="also write every run and the summary here")
+    args = ap.parse_args(argv)
+
+    version = pymoo_version()
+    algos = [a for a in args.algorithms.split(",") if a]
+    unknown = [a for a in algos if a not in OURS + PYMOO]
+    problems = [p for p in args.problems.split(",") if p]
+    if unknown or any(p not in PROBLEMS for p in problems):
+        print(f"bench_zdt: unknown algorithm or problem in {algos} / {problems}", file=sys.stderr)
+        return 2
+    if version is None and any(a in PYMOO for a in algos):
+        print("bench_zdt: pymoo not importable, skipping its algorithms", file=sys.stderr)
+        algos = [a for a in algos if a not in PYMOO]
+    cfg = {
+        "pop_size": args.pop_size,
+        "generations": args.generations,
+        "pc": args.pc,
+        "pm": args.pm,
+        "eta_c": args.eta_c,
+        "eta_m": args.eta_m,
+    }
+    jobs = [(p, a, s) for p in problems for a in algos for s in range(args.seeds)]
+    t0 = time.perf_counter()
+    if args.jobs > 1:
+        with ProcessPoolExecutor(args.jobs) as ex:
+            runs = list(ex.map(run_one, *zip(*jobs, strict=True), [cfg] * len(jobs)))
+    else:
+        runs = [run_one(p, a, s, cfg) for p, a, s in jobs]
+    summary = summarise(runs)
+    print(
+        f"ZDT benchmark: pop {args.pop_size}, {args.generations} generations, pc {args.pc}, "
+        f"pm {args.pm}/variable, eta_c {args.eta_c}, eta_m {args.eta_m}, {args.seeds} seeds, "
+        f"pymoo {version or 'absent'}; {time.perf_counter() - t0:.0f} s total, "
+        f"{args.jobs} job(s)"
+    )
+    print(table(summary, algos))
+    if args.json:
+        doc = {"settings": cfg, "seeds": args.seeds, "pymoo": version, "runs": runs}
+        doc["summary"] = summary
+        text = json.dumps(doc, indent=1)
+        if args.json == "-":
+            print(text)
+        else:
+            with open(args.json, "w") as fh:
+                fh.write(text + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,721 @@
+"""NSGA-II (Deb et al. 2002) and the paper's improved variant (Sect. 2.4), in pure numpy.
+
+``minimize(problem, algorithm="nsga2")`` is classic NSGA-II: fast non-dominated sort with
+constraint domination, crowding distance, binary tournament on (rank, crowding), bounded SBX and
+polynomial mutation. ``algorithm="improved"`` swaps SBX for the adaptive hybrid NDX/SBX crossover
+of Eqs. 12-15 and adds the DE local search on the first front of Eqs. 16-17.
+
+A problem is a vectorised function ``fn(X) -> (F, G)`` with ``X`` of shape (pop, n_var), ``F``
+of shape (pop, n_obj) to be minimised and ``G`` of shape (pop, n_con) or None; a point is feasible
+when every ``G <= 0``. Units are the problem's own; every operator works in decision space.
+
+Readings of the paper where its text is ambiguous (Sect. 2.4):
+
+* Eqs. 12-13 print the condition ``phi <= 0.5`` twice in Eq. 12 and ``phi > 0.5`` twice in
+  Eq. 13. Read row by row, row 1 of both for ``phi <= 0.5`` and row 2 for ``phi > 0.5``, so the two
+  children are mirror images about the parents' midpoint (as in NDX, Eqs. 10-11)::
+
+      x1 = X/2 + Y/2 * (eta * beta + (1 - eta) * s * 1.481 |N(0,1)|),  s = +1 if phi <= 0.5 else -1
+      x2 = X/2 - Y/2 * (eta * beta + (1 - eta) * s * 1.481 |N(0,1)|)
+
+  with ``X = p1 + p2`` and ``Y = p1 - p2`` (Eq. 14), ``beta`` from Eq. 9 (unbounded SBX, the
+  paper's gamma is ``eta_c``) and ``phi`` a uniform draw of its own, independent of Eq. 9's.
+  ``eta = 1`` gives SBX (Eq. 8), ``eta = 0`` gives NDX.
+* Eq. 15, ``eta = 1/5 + 1/(1 + e^|lg(G - g + 1)|)``: ``lg`` is the decimal logarithm and the
+  iteration number ``g`` runs 1..G, so ``G - g + 1`` runs G..1 and ``eta`` rises monotonically from
+  ``0.2 + 1/(1 + G**(1/ln 10))`` (0.230 for G = 3000) to 0.7 at the last generation: NDX weighs
+  most early and SBX most late, as the text asks. (With the natural log ``eta`` would stay within
+  0.001 of 0.2 until the last few generations.)
+* The hybrid is applied where classic SBX is: to a pair with probability ``pc``, to each variable
+  with probability 0.5, children exchanged per variable with probability 0.5 (Deb's code), then
+  clipped to the bounds. So the two algorithms differ only in the spread factor.
+* DE local search (Sect. 2.4.2), after each environmental selection: on the first front F1 of the
+  new parent population, for each objective i sort F1 by f_i; an adjacent pair (a, b) whose gap in
+  f_i exceeds ``delta_i = 2 D_i / (|F1| - 1)`` (Eq. 17, ``D_i`` the extent of f_i over F1) and
+  which differs in at least one other objective yields ``p' = r p_a + (1 - r) p_b`` with
+  ``r ~ U(0, 1)`` (Eq. 16). ``p'`` is kept when neither parent (constraint-)dominates it; the kept
+  points join the population and rank-and-crowding survival cuts it back to ``pop_size``.
+
+``pm`` is a per-variable probability (``1 / n_var`` is Deb's usual choice); ``pc`` is per pair.
+"""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from collections.abc import Callable, Sequence
+from concurrent.futures import Executor
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from bench_nodes.errors import VbenchError
+
+ObjectiveFn = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray | None]]
+Evaluator = Callable[[ObjectiveFn, np.ndarray], tuple[np.ndarray, np.ndarray | None]]
+Callback = Callable[["Result"], bool | None]
+
+ALGORITHMS = ("nsga2", "improved")
+NDX_SCALE = 1.481  # Eqs. 10-13
+SBX_VAR_PROB = 0.5  # Deb's SBX: chance that a variable of a crossing pair is recombined
+SBX_EPS = 1e-14  # parents closer than this in a variable are copied, not recombined
+
+
+class OptimisationError(VbenchError, ValueError):
+    """A run cannot start or resume: unreadable checkpoint, or one from another problem/run."""
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A box-bounded problem: ``fn(X) -> (F, G)``, all objectives minimised, ``G <= 0`` feasible.
+
+    Args:
+        name: identifies the problem in checkpoints (resume refuses another name).
+        fn: vectorised objectives and constraints; must be picklable for a process pool.
+        xl, xu: lower and upper bounds, shape (n_var,), in the decision variables' units.
+        n_obj: number of objectives (>= 2).
+        n_con: number of constraint columns of ``G`` (0: ``fn`` may return None).
+    """
+
+    name: str
+    fn: ObjectiveFn
+    xl: np.ndarray
+    xu: np.ndarray
+    n_obj: int
+    n_con: int = 0
+
+    def __post_init__(self) -> None:
+        xl = np.asarray(self.xl, dtype=float).ravel()
+        xu = np.asarray(self.xu, dtype=float).ravel()
+        if xl.shape != xu.shape or xl.size == 0:
+            raise ValueError(f"problem {self.name!r}: bounds must be two equal non-empty vectors")
+        if not np.all(np.isfinite(xl) & np.isfinite(xu) & (xl < xu)):
+            raise ValueError(f"problem {self.name!r}: need finite bounds with xl < xu")
+        if self.n_obj < 2 or self.n_con < 0:
+            raise ValueError(f"problem {self.name!r}: need n_obj >= 2 and n_con >= 0")
+        object.__setattr__(self, "xl", xl)
+        object.__setattr__(self, "xu", xu)
+
+    @property
+    def n_var(self) -> int:
+        """Number of decision variables."""
+        return int(self.xl.size)
+
+
+@dataclass(frozen=True)
+class History:
+    """Per-generation record; entry 0 is the initial population.
+
+    Attributes:
+        generation: completed generations (0..G).
+        evaluations: cumulative objective-function evaluations (DE children included).
+        hypervolume: hypervolume of the first front against ``ref_point`` (NaN if none given).
+    """
+
+    generation: np.ndarray
+    evaluations: np.ndarray
+    hypervolume: np.ndarray
+
+
+@dataclass(frozen=True)
+class Result:
+    """Final (or checkpointed) population of a run, with everything needed to resume it.
+
+    ``X`` (pop, n_var), ``F`` (pop, n_obj), ``G`` (pop, n_con) are the whole population; use
+    :meth:`front` for its non-dominated feasible members. ``rank`` and ``crowding`` are the front
+    index and crowding distance the next tournament uses; ``generation`` counts completed
+    generations of the ``generations`` asked for.
+    """
+
+    X: np.ndarray
+    F: np.ndarray
+    G: np.ndarray
+    history: History
+    problem: str
+    algorithm: str
+    generation: int
+    generations: int
+    pop_size: int
+    rank: np.ndarray = field(repr=False)
+    crowding: np.ndarray = field(repr=False)
+    rng_state: dict[str, Any] = field(repr=False)
+
+    def front(self) -> tuple[np.ndarray, np.ndarray]:
+        """Decision vectors and objectives of the population's first front (feasible only)."""
+        sel = (self.rank == 0) & (violation(self.G) <= 0.0)
+        return self.X[sel], self.F[sel]
+
+    def save(self, path: str | Path) -> None:
+        """Write the run to ``path`` (npz: population, RNG state, generation, problem name)."""
+        h = self.history
+        with open(path, "wb") as fh:
+            np.savez(
+                fh,
+                X=self.X,
+                F=self.F,
+                G=self.G,
+                problem=np.array(self.problem),
+                algorithm=np.array(self.algorithm),
+                generation=np.array(self.generation),
+                generations=np.array(self.generations),
+                pop_size=np.array(self.pop_size),
+                rank=self.rank,
+                crowding=self.crowding,
+                rng_state=np.array(json.dumps(self.rng_state)),
+                history_generation=h.generation,
+                history_evaluations=h.evaluations,
+                history_hypervolume=h.hypervolume,
+            )
+
+    @classmethod
+    def load(cls, path: str | Path) -> Result:
+        """Read a run written by :meth:`save`.
+
+        Raises:
+            OptimisationError: if the file is missing or is not such a checkpoint.
+        """
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                return cls(
+                    X=z["X"],
+                    F=z["F"],
+                    G=z["G"],
+                    history=History(
+                        z["history_generation"],
+                        z["history_evaluations"],
+                        z["history_hypervolume"],
+                    ),
+                    problem=str(z["problem"]),
+                    algorithm=str(z["algorithm"]),
+                    generation=int(z["generation"]),
+                    generations=int(z["generations"]),
+                    pop_size=int(z["pop_size"]),
+                    rank=z["rank"],
+                    crowding=z["crowding"],
+                    rng_state=json.loads(str(z["rng_state"])),
+                )
+        except (OSError, EOFError, KeyError, ValueError, zipfile.BadZipFile) as exc:
+            raise OptimisationError(f"Could not read checkpoint '{path}': {exc}") from exc
+
+
+# --- dominance, sorting, crowding -------------------------------------------------------------
+
+
+def violation(G: np.ndarray | None) -> np.ndarray:
+    """Total constraint violation ``sum(max(G, 0))`` per row (0 for a feasible point)."""
+    if G is None or G.shape[1] == 0:
+        return np.zeros(0 if G is None else G.shape[0])
+    return np.maximum(G, 0.0).sum(axis=1)
+
+
+def dominance_matrix(F: np.ndarray, cv: np.ndarray | None = None) -> np.ndarray:
+    """``D[i, j]`` is True when point i constraint-dominates point j (Deb 2002).
+
+    A feasible point (``cv == 0``) dominates any infeasible one; of two infeasible points the one
+    with the smaller total violation dominates; of two feasible ones, Pareto dominance decides.
+    """
+    F = np.asarray(F, dtype=float)
+    le = np.ones((len(F), len(F)), dtype=bool)
+    lt = np.zeros((len(F), len(F)), dtype=bool)
+    for f in F.T:  # one objective at a time: faster than a 3-D reduction for few objectives
+        le &= f[:, None] <= f[None, :]
+        lt |= f[:, None] < f[None, :]
+    pareto = le & lt
+    if cv is None or cv.size == 0 or not np.any(cv > 0.0):
+        return pareto
+    feas = cv <= 0.0
+    d = pareto & feas[:, None] & feas[None, :]
+    d |= feas[:, None] & ~feas[None, :]
+    d |= ~feas[:, None] & ~feas[None, :] & (cv[:, None] < cv[None, :])
+    return d
+
+
+def non_dominated_sort(F: np.ndarray, cv: np.ndarray | None = None) -> np.ndarray:
+    """Front index of every point (0 = non-dominated), by constraint domination.
+
+    Args:
+        F: objectives, shape (n, n_obj).
+        cv: total constraint violation per point, shape (n,), or None (all feasible).
+    """
+    d = dominance_matrix(F, cv)
+    n_dominators = d.sum(axis=0)
+    rank = np.full(len(F), -1, dtype=int)
+    remaining = np.ones(len(F), dtype=bool)
+    r = 0
+    while remaining.any():
+        front = remaining & (n_dominators == 0)
+        rank[front] = r
+        remaining &= ~front
+        n_dominators = n_dominators - d[front].sum(axis=0)
+        r += 1
+    return rank
+
+
+def crowding_distance(F: np.ndarray) -> np.ndarray:
+    """Crowding distance of the points of one front (Deb 2002); boundary points get infinity.
+
+    Each objective adds ``(f[next] - f[prev]) / (f_max - f_min)`` over the points sorted by it;
+    an objective with zero extent adds nothing. Fronts of one or two points are all infinite.
+    """
+    F = np.asarray(F, dtype=float)
+    n, m = F.shape
+    if n <= 2:
+        return np.full(n, np.inf)
+    d = np.zeros(n)
+    for k in range(m):
+        order = np.argsort(F[:, k], kind="stable")
+        f = F[order, k]
+        d[order[0]] = d[order[-1]] = np.inf
+        span = f[-1] - f[0]
+        if span > 0.0:
+            d[order[1:-1]] += (f[2:] - f[:-2]) / span
+    return d
+
+
+def rank_and_crowding(F: np.ndarray, cv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Front index and crowding distance (within its front) of every point."""
+    rank = non_dominated_sort(F, cv)
+    crowd = np.empty(len(F))
+    for r in range(rank.max() + 1):
+        idx = np.flatnonzero(rank == r)
+        crowd[idx] = crowding_distance(F[idx])
+    return rank, crowd
+
+
+def survive(F: np.ndarray, cv: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """NSGA-II's elitist selection of ``n`` points: whole fronts in order, the last one cut by
+    descending crowding distance.
+
+    Returns:
+        The kept indices (ascending), and their front index and crowding distance (computed
+        over the whole front before the cut, as in Deb's code), for the next tournament.
+    """
+    rank, crowd = rank_and_crowding(F, cv)
+    order = np.lexsort((-crowd, rank))  # rank ascending, then crowding descending
+    keep = np.sort(order[:n])
+    return keep, rank[keep], crowd[keep]
+
+
+def tournament(rank: np.ndarray, crowd: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
+    """``n`` winners of binary tournaments: lower rank wins, then larger crowding, then a coin."""
+    a, b = rng.integers(0, len(rank), size=(2, n))
+    a_wins = (rank[a] < rank[b]) | ((rank[a] == rank[b]) & (crowd[a] > crowd[b]))
+    b_wins = (rank[b] < rank[a]) | ((rank[a] == rank[b]) & (crowd[b] > crowd[a]))
+    coin = rng.random(n) < 0.5
+    return np.where(a_wins | (~b_wins & coin), a, b)
+
+
+# --- variation operators ----------------------------------------------------------------------
+
+
+def sbx_beta(u: np.ndarray | float, eta_c: float) -> np.ndarray:
+    """Spread factor of unbounded SBX (Eq. 9): ``(2u)^(1/(eta+1))`` for ``u <= 0.5``, else
+    ``(2(1-u))^(-1/(eta+1))``; ``u`` uniform on (0, 1)."""
+    u = np.asarray(u, dtype=float)
+    e = 1.0 / (eta_c + 1.0)
+    with np.errstate(divide="ignore"):
+        return np.where(u <= 0.5, (2.0 * u) ** e, (2.0 * (1.0 - u)) ** -e)
+
+
+def sbx_children(
+    y1: np.ndarray,
+    y2: np.ndarray,
+    xl: np.ndarray,
+    xu: np.ndarray,
+    u: np.ndarray,
+    eta_c: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Bounded SBX (Deb's NSGA-II code) for ``y1 < y2``, given the uniform draw ``u``.
+
+    The spread distribution is truncated so that children fall within ``[xl, xu]``; with far
+    bounds the children are ``(y1 + y2)/2 -/+ beta (y2 - y1)/2`` with ``beta`` from Eq. 9.
+    Returns the lower and the upper child, clipped to the bounds.
+    """
+    delta = y2 - y1
+    e = 1.0 / (eta_c + 1.0)
+
+    def betaq(beta: np.ndarray) -> np.ndarray:
+        alpha = 2.0 - beta ** -(eta_c + 1.0)
+        lo = u <= 1.0 / alpha
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(lo, (u * alpha) ** e, (1.0 / (2.0 - u * alpha)) ** e)
+
+    c1 = 0.5 * ((y1 + y2) - betaq(1.0 + 2.0 * (y1 - xl) / delta) * delta)
+    c2 = 0.5 * ((y1 + y2) + betaq(1.0 + 2.0 * (xu - y2) / delta) * delta)
+    return np.clip(c1, xl, xu), np.clip(c2, xl, xu)
+
+
+def ndx_children(
+    p1: np.ndarray, p2: np.ndarray, n_abs: np.ndarray, phi: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Normal distribution crossover (Eqs. 10-11), given ``|N(0,1)|`` draws and uniform ``phi``:
+    ``(p1 + p2)/2 +/- 1.481 (p1 - p2) |N| / 2``, the sign of child 1 positive for ``phi <= 0.5``."""
+    s = np.where(phi <= 0.5, 1.0, -1.0)
+    half = 0.5 * NDX_SCALE * (p1 - p2) * n_abs * s
+    mid = 0.5 * (p1 + p2)
+    return mid + half, mid - half
+
+
+def hybrid_children(
+    p1: np.ndarray,
+    p2: np.ndarray,
+    eta: float,
+    beta: np.ndarray,
+    n_abs: np.ndarray,
+    phi: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Adaptive hybrid crossover (Eqs. 12-14, read as in the module docstring), unclipped.
+
+    ``x1,2 = X/2 +/- Y/2 (eta beta + (1 - eta) s 1.481 |N|)``, ``X = p1 + p2``, ``Y = p1 - p2``,
+    ``s = +1`` for ``phi <= 0.5`` else -1; ``eta`` is the Eq. 15 weight of SBX.
+    """
+    s = np.where(phi <= 0.5, 1.0, -1.0)
+    spread = eta * beta + (1.0 - eta) * s * NDX_SCALE * n_abs
+    X, Y = p1 + p2, p1 - p2
+    return 0.5 * (X + spread * Y), 0.5 * (X - spread * Y)
+
+
+def adaptive_eta(g: int, G: int) -> float:
+    """SBX weight of the hybrid crossover at iteration ``g`` of ``G`` (Eq. 15, lg = log10):
+    ``0.2 + 1/(1 + exp(|log10(G - g + 1)|))``; g = 1 is the first generation, g = G the last (0.7).
+    """
+    if G < 1 or not 0 <= g <= G:
+        raise ValueError(f"need 0 <= g <= G and G >= 1, got g={g}, G={G}")
+    return 0.2 + 1.0 / (1.0 + np.exp(abs(np.log10(G - g + 1))))
+
+
+def crossover(
+    P1: np.ndarray,
+    P2: np.ndarray,
+    xl: np.ndarray,
+    xu: np.ndarray,
+    pc: float,
+    eta_c: float,
+    rng: np.random.Generator,
+    hybrid_eta: float | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Children of parent rows ``P1``, ``P2`` (pairs, n_var): bounded SBX, or the Eq. 12-13 hybrid
+    with SBX weight ``hybrid_eta``. A pair crosses with probability ``pc``, each of its variables
+    with probability 0.5, and the two children swap each variable with probability 0.5."""
+    n, m = P1.shape
+    cross = (rng.random(n) < pc)[:, None] & (rng.random((n, m)) < SBX_VAR_PROB)
+    cross &= np.abs(P1 - P2) > SBX_EPS
+    u = rng.random((n, m))
+    swap = rng.random((n, m)) < 0.5
+    if hybrid_eta is None:
+        y1, y2 = np.minimum(P1, P2), np.maximum(P1, P2)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            lo, hi = sbx_children(y1, y2, xl, xu, u, eta_c)
+        first_low = P1 <= P2  # child 1 is the one on parent 1's side before the swap
+        c1, c2 = np.where(first_low, lo, hi), np.where(first_low, hi, lo)
+    else:
+        n_abs = np.abs(rng.standard_normal((n, m)))
+        phi = rng.random((n, m))
+        c1, c2 = hybrid_children(P1, P2, hybrid_eta, sbx_beta(u, eta_c), n_abs, phi)
+        c1, c2 = np.clip(c1, xl, xu), np.clip(c2, xl, xu)
+    c1, c2 = np.where(swap, c2, c1), np.where(swap, c1, c2)
+    return np.where(cross, c1, P1), np.where(cross, c2, P2)
+
+
+def polynomial_mutation(
+    X: np.ndarray,
+    xl: np.ndarray,
+    xu: np.ndarray,
+    pm: float,
+    eta_m: float,
+    rng: np.random.Generator,
+) -> np.ndarray:
+    """Bounded polynomial mutation (Deb's code) of each variable with probability ``pm``."""
+    mutate = rng.random(X.shape) < pm
+    u = rng.random(X.shape)
+    span = xu - xl
+    d1, d2 = (X - xl) / span, (xu - X) / span
+    e = 1.0 / (eta_m + 1.0)
+    lo = 2.0 * u + (1.0 - 2.0 * u) * (1.0 - d1) ** (eta_m + 1.0)
+    hi = 2.0 * (1.0 - u) + 2.0 * (u - 0.5) * (1.0 - d2) ** (eta_m + 1.0)
+    with np.errstate(invalid="ignore"):
+        dq = np.where(u <= 0.5, lo**e - 1.0, 1.0 - hi**e)
+    return np.where(mutate, np.clip(X + dq * span, xl, xu), X)
+
+
+# --- DE local search (Sect. 2.4.2) ------------------------------------------------------------
+
+
+def de_threshold(F1: np.ndarray) -> np.ndarray:
+    """Eq. 17: ``delta_i = 2 D_i / (|F1| - 1)``, ``D_i`` the extent of objective i over the first
+    front ``F1`` (shape (n, n_obj), n >= 2)."""
+    if len(F1) < 2:
+        raise ValueError("the DE distance threshold needs a front of at least two points")
+    return 2.0 * (F1.max(axis=0) - F1.min(axis=0)) / (len(F1) - 1)
+
+
+def de_pairs(F1: np.ndarray) -> np.ndarray:
+    """Index pairs (a, b) of first-front points that get a DE local search (Sect. 2.4.2).
+
+    For each objective i, neighbours in the order of f_i whose gap in f_i exceeds ``delta_i``
+    (Eq. 17) and which differ in at least one other objective. Each pair appears once.
+    """
+    n, m = F1.shape
+    if n < 3:
+        return np.zeros((0, 2), dtype=int)
+    delta = de_threshold(F1)
+    pairs = []
+    for i in range(m):
+        order = np.argsort(F1[:, i], kind="stable")
+        a, b = order[:-1], order[1:]
+        others = np.delete(np.arange(m), i)
+        differ = np.any(F1[a][:, others] != F1[b][:, others], axis=1)
+        sel = (F1[b, i] - F1[a, i] > delta[i]) & differ
+        pairs.append(np.sort(np.column_stack([a[sel], b[sel]]), axis=1))
+    found = np.concatenate(pairs)
+    _, first = np.unique(found, axis=0, return_index=True)
+    return found[np.sort(first)]
+
+
+# --- hypervolume ------------------------------------------------------------------------------
+
+
+def hypervolume(F: np.ndarray, ref: Sequence[float] | np.ndarray) -> float:
+    """Exact hypervolume dominated by ``F`` (n, n_obj) and bounded by the reference point ``ref``.
+
+    Points not strictly better than ``ref`` in every objective add nothing. Two objectives: one
+    sweep; more: slicing along the last objective (fine for a few hundred points in 3-D).
+    """
+    F = np.asarray(F, dtype=float)
+    ref = np.asarray(ref, dtype=float)
+    if F.ndim != 2 or F.shape[1] != ref.size:
+        raise ValueError(f"need F of shape (n, {ref.size}) for this reference point")
+    return _hv(F[np.all(ref > F, axis=1)], ref)
+
+
+def _hv(F: np.ndarray, ref: np.ndarray) -> float:
+    if len(F) == 0:
+        return 0.0
+    if F.shape[1] == 2:
+        F = F[np.lexsort((F[:, 1], F[:, 0]))]
+        best_f2 = np.minimum.accumulate(F[:, 1])
+        widths = np.diff(np.append(F[:, 0], ref[0]))
+        return float(np.sum(widths * (ref[1] - best_f2)))
+    F = F[np.argsort(F[:, -1], kind="stable")]
+    bounds = np.append(F[:, -1], ref[-1])
+    total = 0.0
+    for k in range(len(F)):
+        depth = bounds[k + 1] - bounds[k]
+        if depth > 0.0:
+            total += depth * _hv(F[: k + 1, :-1], ref[:-1])
+    return total
+
+
+# --- evaluation -------------------------------------------------------------------------------
+
+
+def serial_evaluator(fn: ObjectiveFn, X: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+    """Evaluate the whole population in this process."""
+    return fn(X)
+
+
+def pool_evaluator(executor: Executor, n_chunks: int) -> Evaluator:
+    """An evaluator that splits the population into ``n_chunks`` row blocks and maps ``fn`` over
+    them with ``executor`` (e.g. a ``ProcessPoolExecutor``; ``fn`` must then be picklable)."""
+    if n_chunks < 1:
+        raise ValueError(f"need n_chunks >= 1, got {n_chunks}")
+
+    def evaluate(fn: ObjectiveFn, X: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        chunks = [c for c in np.array_split(X, n_chunks) if len(c)]
+        parts = list(executor.map(fn, chunks))
+        F = np.vstack([p[0] for p in parts])
+        G = None if parts[0][1] is None else np.vstack([p[1] for p in parts])
+        return F, G
+
+    return evaluate
+
+
+def _evaluate(
+    problem: Problem, X: np.ndarray, evaluator: Evaluator
+) -> tuple[np.ndarray, np.ndarray]:
+    F, G = evaluator(problem.fn, X)
+    F = np.asarray(F, dtype=float)
+    G = np.zeros((len(X), 0)) if G is None else np.asarray(G, dtype=float)
+    if F.shape != (len(X), problem.n_obj) or G.shape != (len(X), problem.n_con):
+        raise ValueError(
+            f"problem {problem.name!r}: fn returned F {F.shape} and G {G.shape}, expected "
+            f"{(len(X), problem.n_obj)} and {(len(X), problem.n_con)}"
+        )
+    if not (np.all(np.isfinite(F)) and np.all(np.isfinite(G))):
+        raise ValueError(f"problem {problem.name!r}: fn returned NaN or infinite values")
+    return F, G
+
+
+# --- the algorithm ----------------------------------------------------------------------------
+
+
+def _front_hv(F: np.ndarray, cv: np.ndarray, rank: np.ndarray, ref: np.ndarray | None) -> float:
+    if ref is None:
+        return float("nan")
+    return hypervolume(F[(rank == 0) & (cv <= 0.0)], ref)
+
+
+def _de_local_search(
+    problem: Problem,
+    X: np.ndarray,
+    F: np.ndarray,
+    G: np.ndarray,
+    rank: np.ndarray,
+    rng: np.random.Generator,
+    evaluator: Evaluator,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """Sect. 2.4.2 on the population's first front (``rank == 0``); returns the enlarged
+    population and the number of evaluations spent (the caller cuts the population back)."""
+    cv = violation(G)
+    front = np.flatnonzero(rank == 0)
+    pairs = front[de_pairs(F[front])] if len(front) >= 3 else np.zeros((0, 2), dtype=int)
+    if len(pairs) == 0:
+        return X, F, G, 0
+    r = rng.random((len(pairs), 1))
+    child = r * X[pairs[:, 0]] + (1.0 - r) * X[pairs[:, 1]]  # Eq. 16
+    Fc, Gc = _evaluate(problem, child, evaluator)
+    # Keep a child that neither of its two parents constraint-dominates.
+    Fall, cvall = np.vstack([Fc, F]), np.concatenate([violation(Gc), cv])
+    d = dominance_matrix(Fall, cvall)
+    k = np.arange(len(pairs))
+    off = len(pairs)
+    keep = ~(d[off + pairs[:, 0], k] | d[off + pairs[:, 1], k])
+    return (
+        np.vstack([X, child[keep]]),
+        np.vstack([F, Fc[keep]]),
+        np.vstack([G, Gc[keep]]),
+        len(pairs),
+    )
+
+
+def minimize(
+    problem: Problem,
+    algorithm: str = "nsga2",
+    pop_size: int = 100,
+    generations: int = 250,
+    seed: int = 0,
+    pc: float = 0.9,
+    pm: float = 0.1,
+    eta_c: float = 20.0,
+    eta_m: float = 20.0,
+    ref_point: Sequence[float] | np.ndarray | None = None,
+    callback: Callback | None = None,
+    evaluator: Evaluator | None = None,
+    resume: str | Path | None = None,
+) -> Result:
+    """Run NSGA-II (``"nsga2"``) or the paper's improved variant (``"improved"``).
+
+    Args:
+        problem: the problem to minimise.
+        algorithm: ``"nsga2"`` or ``"improved"`` (hybrid crossover and DE local search).
+        pop_size: population size N (offspring per generation: N).
+        generations: total number of generations G (also the G of Eq. 15).
+        seed: seed of the numpy Generator (ignored on resume: the saved RNG state is used).
+        pc: crossover probability per pair of parents.
+        pm: mutation probability per variable.
+        eta_c, eta_m: distribution indices of SBX (the paper's gamma) and polynomial mutation.
+        ref_point: if given, the hypervolume of the first front is recorded every generation.
+        callback: called with a :class:`Result` after every generation; returning True stops
+            the run (the result can be saved and resumed later).
+        evaluator: ``evaluator(fn, X) -> (F, G)``, e.g. :func:`pool_evaluator`; default serial.
+        resume: checkpoint written by :meth:`Result.save`; the run continues to ``generations``.
+
+    Returns:
+        The final population and its history.
+
+    Raises:
+        ValueError: on bad arguments or objective values of the wrong shape.
+        OptimisationError: if ``resume`` is unreadable or from another problem or set-up.
+    """
+    if algorithm not in ALGORITHMS:
+        raise ValueError(f"algorithm must be one of {ALGORITHMS}, got {algorithm!r}")
+    if pop_size < 4 or generations < 0:
+        raise ValueError(f"need pop_size >= 4 and generations >= 0, got {pop_size}, {generations}")
+    if not (0.0 <= pc <= 1.0 and 0.0 <= pm <= 1.0):
+        raise ValueError(f"pc and pm are probabilities, got pc={pc}, pm={pm}")
+    evaluator = evaluator or serial_evaluator
+    ref = None if ref_point is None else np.asarray(ref_point, dtype=float)
+    xl, xu = problem.xl, problem.xu
+
+    if resume is not None:
+        saved = Result.load(resume)
+        _check_resume(saved, resume, problem, algorithm, pop_size)
+        X, F, G, rank, crowd = saved.X, saved.F, saved.G, saved.rank, saved.crowding
+        rng = np.random.Generator(np.random.PCG64())
+        rng.bit_generator.state = saved.rng_state
+        gen = saved.generation
+        hist = [list(a) for a in (saved.history.generation, saved.history.evaluations)]
+        hv_hist = list(saved.history.hypervolume)
+    else:
+        rng = np.random.default_rng(seed)
+        X = xl + rng.random((pop_size, problem.n_var)) * (xu - xl)
+        F, G = _evaluate(problem, X, evaluator)
+        gen = 0
+        hist = [[0], [pop_size]]
+        rank, crowd = rank_and_crowding(F, violation(G))
+        hv_hist = [_front_hv(F, violation(G), rank, ref)]
+
+    def snapshot() -> Result:
+        history = History(
+            np.asarray(hist[0], dtype=int),
+            np.asarray(hist[1], dtype=int),
+            np.asarray(hv_hist, dtype=float),
+        )
+        return Result(
+            X=X,
+            F=F,
+            G=G,
+            history=history,
+            problem=problem.name,
+            algorithm=algorithm,
+            generation=gen,
+            generations=generations,
+            pop_size=pop_size,
+            rank=rank,
+            crowding=crowd,
+            rng_state=rng.bit_generator.state,
+        )
+
+    n_pairs = (pop_size + 1) // 2
+    while gen < generations:
+        g = gen + 1
+        parents = tournament(rank, crowd, 2 * n_pairs, rng)
+        eta = adaptive_eta(g, generations) if algorithm == "improved" else None
+        c1, c2 = crossover(X[parents[0::2]], X[parents[1::2]], xl, xu, pc, eta_c, rng, eta)
+        Q = polynomial_mutation(np.vstack([c1, c2])[:pop_size], xl, xu, pm, eta_m, rng)
+        Fq, Gq = _evaluate(problem, Q, evaluator)
+        evals = hist[1][-1] + len(Q)
+        X, F, G = np.vstack([X, Q]), np.vstack([F, Fq]), np.vstack([G, Gq])
+        keep, rank, crowd = survive(F, violation(G), pop_size)
+        X, F, G = X[keep], F[keep], G[keep]
+        if algorithm == "improved":
+            X, F, G, n_de = _de_local_search(problem, X, F, G, rank, rng, evaluator)
+            evals += n_de
+            if len(X) > pop_size:
+                keep, rank, crowd = survive(F, violation(G), pop_size)
+                X, F, G = X[keep], F[keep], G[keep]
+        gen = g
+        hist[0].append(gen)
+        hist[1].append(evals)
+        hv_hist.append(_front_hv(F, violation(G), rank, ref))
+        if callback is not None and callback(snapshot()) is True:
+            break
+    return snapshot()
+
+
+def _check_resume(
+    saved: Result, path: str | Path, problem: Problem, algorithm: str, pop_size: int
+) -> None:
+    def refuse(what: str) -> None:
+        raise OptimisationError(f"Cannot resume from '{path}': {what}")
+
+    if saved.problem != problem.name:
+        refuse(f"it is a run of problem {saved.problem!r}, not {problem.name!r}")
+    if saved.X.shape[1] != problem.n_var or saved.F.shape[1] != problem.n_obj:
+        refuse(f"its population has shape {saved.X.shape} / {saved.F.shape}, the problem differs")
+    if saved.algorithm != algorithm:
+        refuse(f"it is a run of algorithm {saved.algorithm!r}, not {algorithm!r}")
+    if saved.pop_size != pop_size:
+        refuse(f"it has pop_size {saved.pop_size}, not {pop_size}")
