@@ -128,9 +128,9 @@ def load(path: str | Path) -> Bag:
     return Bag(p, run, stamps, fields)
 
 
-def _gather(fh: Any, summary: Any, wanted: set[int]) -> dict[int, list[np.ndarray | bytes]]:
-    """Per channel, its messages' data: one (n, L) uint8 matrix when every message has the
-    same length, else the messages as bytes. Chunks are decompressed into one buffer and each
+def _gather(fh: Any, summary: Any, wanted: set[int]) -> dict[int, list[Rows | bytes]]:
+    """Per channel, its messages' data: one :class:`Rows` when every message has the same
+    length, else the messages as bytes. Chunks are decompressed into one buffer and each
     channel is gathered from it in one numpy operation."""
     pieces: list[bytes] = []
     offsets: dict[int, list[np.ndarray]] = {c: [] for c in wanted}
@@ -213,13 +213,13 @@ def _channel_data(
     begins: np.ndarray,
     ends: np.ndarray,
     channel: int,
-) -> list[np.ndarray | bytes]:
-    """A channel's message data in one chunk, gathered by numpy indexing."""
+) -> list[Rows | bytes]:
+    """A channel's message records, checked against their index."""
     if offs.size == 0:
         return []
     if np.any(offs < begins) or np.any(offs + MSG_PREFIX > ends):
         raise _CorruptError("a message offset lies outside its chunk")
-    head = np.lib.stride_tricks.sliding_window_view(buf, 11)[offs]  # opcode, length, channel
+    head = Rows(buf, offs, 11).span(0, 11)  # opcode, length (8), channel id (2)
     length = head[:, 1:9].copy().view("<u8").ravel().astype(np.int64)
     chan = head[:, 9:11].copy().view("<u2").ravel()
     if np.any(head[:, 0] != OP_MESSAGE) or np.any(chan != channel) or np.any(length < 22):
@@ -229,23 +229,51 @@ def _channel_data(
     if np.any(start + size > ends):
         raise _CorruptError("a message runs past its chunk")
     if np.all(size == size[0]):
-        rows = np.lib.stride_tricks.sliding_window_view(buf, int(size[0]))
-        return [rows[start]]  # copies n rows of bytes, no n x L index array
+        return [Rows(buf, start, int(size[0]))]
     return [records[a : a + b] for a, b in zip(start.tolist(), size.tolist(), strict=True)]
 
 
-def _decode(parts: list[np.ndarray | bytes], imu: bool) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+@dataclass(frozen=True)
+class Rows:
+    """Messages of one length ``size`` starting at byte offsets ``start`` of ``buf``."""
+
+    buf: np.ndarray
+    start: np.ndarray
+    size: int
+
+    def span(self, off: int, nbytes: int) -> np.ndarray:
+        """Bytes [off, off + nbytes) of every message, as an (n, nbytes) array: one fancy
+        index over a view of the buffer as overlapping ``nbytes``-wide items, so each message
+        is a single memcpy."""
+        items = np.ndarray((self.buf.size - nbytes + 1,), dtype=f"V{nbytes}", buffer=self.buf,
+                           strides=(1,))  # fmt: skip
+        return items[self.start + off].view(np.uint8).reshape(-1, nbytes)
+
+    @staticmethod
+    def of(mat: np.ndarray) -> Rows:
+        """Rows over a C-contiguous (n, L) byte matrix."""
+        n, size = mat.shape
+        return Rows(np.ascontiguousarray(mat).ravel(), np.arange(n, dtype=np.int64) * size, size)
+
+
+def _decode(parts: list[Rows | bytes], imu: bool) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """Stamps and fields of one stream from its gathered data."""
-    mats = [m for m in parts if isinstance(m, np.ndarray)]
-    if len(mats) == len(parts) and len({m.shape[1] for m in mats}) <= 1:
-        if not mats:
+    rows = [r for r in parts if isinstance(r, Rows)]
+    if len(rows) == len(parts) and len({r.size for r in rows}) <= 1:
+        if not rows:
             return _empty(imu)
-        mat = np.vstack(mats) if len(mats) > 1 else mats[0]
-        fast = _decode_matrix(mat, imu)
-        if fast is not None:
-            return fast
-    rows = [bytes(r) for m in parts for r in (m if isinstance(m, np.ndarray) else [m])]
-    return _decode_each(rows, imu)
+        r = (
+            rows[0]
+            if len(rows) == 1
+            else Rows(rows[0].buf, np.concatenate([x.start for x in rows]), rows[0].size)
+        )
+        if all(x.buf is r.buf for x in rows):
+            fast = _decode_rows(r, imu)
+            if fast is not None:
+                return fast
+    msgs = [bytes(x.buf[a : a + x.size]) for x in rows for a in x.start.tolist()]
+    msgs += [m for m in parts if isinstance(m, bytes)]
+    return _decode_each(msgs, imu)
 
 
 def _empty(imu: bool) -> tuple[np.ndarray, dict[str, np.ndarray]]:
@@ -255,36 +283,38 @@ def _empty(imu: bool) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     return st, {k: np.zeros((0, 0)) for k in ("position", "velocity", "effort")}
 
 
-def _column(mat: np.ndarray, off: int, dtype: str, n: int) -> np.ndarray:
-    """``n`` values of ``dtype`` at byte ``off`` of every row, as a new (rows, n) array."""
+def _values(mat: np.ndarray, off: int, dtype: str, n: int) -> np.ndarray:
+    """``n`` values of ``dtype`` at byte ``off`` of every row of a byte matrix."""
     size = np.dtype(dtype).itemsize
-    view = np.ndarray((mat.shape[0], n), dtype=dtype, buffer=mat, offset=off,
-                      strides=(mat.strides[0], size))  # fmt: skip
-    return view.copy()
+    if n == 0:
+        return np.zeros((mat.shape[0], 0), dtype=dtype)
+    return np.ascontiguousarray(mat[:, off : off + n * size]).view(dtype).reshape(-1, n)
 
 
-def _decode_matrix(mat: np.ndarray, imu: bool) -> tuple[np.ndarray, dict[str, np.ndarray]] | None:
-    """Column-wise decode of messages that share one layout; None if they do not."""
-    first = bytes(mat[0])
-    var = np.zeros(mat.shape[1], dtype=bool)
+def _decode_rows(r: Rows, imu: bool) -> tuple[np.ndarray, dict[str, np.ndarray]] | None:
+    """Column-wise decode of messages that share one layout; None if they do not: every byte
+    outside the stamp and the doubles (frame, names, counts) must equal the first message's."""
+    mat = r.span(0, r.size)
+    first = mat[0]
+    var = np.zeros(r.size, dtype=bool)
     var[4:12] = True  # the stamp
-    if imu:
-        spans = [(cdr.imu_doubles_offset(first), cdr.IMU_DOUBLES)]
-    else:
-        spans = list(cdr.joint_state_fields(first))
+    spans = [(cdr.imu_doubles_offset(first.tobytes()), cdr.IMU_DOUBLES)] if imu else list(
+        cdr.joint_state_fields(first.tobytes()))  # fmt: skip
     for off, n in spans:
         var[off : off + 8 * n] = True
-    if np.any((mat != mat[0]).any(axis=0) & ~var):
-        return None  # frames, names or lengths differ: decode one by one
-    mat = np.ascontiguousarray(mat)
-    stamps = _column(mat, 4, "<i4", 1).ravel().astype(np.int64) * 1_000_000_000
-    stamps += _column(mat, 8, "<u4", 1).ravel()
+    const = np.concatenate(([0], (~var).astype(np.int8), [0]))
+    starts, stops = np.flatnonzero(np.diff(const) == 1), np.flatnonzero(np.diff(const) == -1)
+    for a, b in zip(starts.tolist(), stops.tolist(), strict=True):  # the constant runs
+        if np.any(mat[:, a:b] != first[a:b]):
+            return None  # frames, names or lengths differ: decode one by one
+    stamps = _values(mat, 4, "<i4", 1).ravel().astype(np.int64) * 1_000_000_000
+    stamps += _values(mat, 8, "<u4", 1).ravel()
     if imu:
-        d = _column(mat, *spans[0][:1], "<f8", cdr.IMU_DOUBLES)
-        a0 = cdr.IMU_LINEAR_ACCEL
-        return stamps, {"accel": d[:, a0 : a0 + 3].copy(), "cov0": d[:, a0 + 3].copy()}
+        a0 = spans[0][0] + 8 * cdr.IMU_LINEAR_ACCEL  # linear_acceleration xyz, cov[0]: adjacent
+        d = _values(mat, a0, "<f8", 4)
+        return stamps, {"accel": d[:, :3].copy(), "cov0": d[:, 3].copy()}
     keys = ("position", "velocity", "effort")
-    return stamps, {k: _column(mat, off, "<f8", n) for k, (off, n) in zip(keys, spans, strict=True)}
+    return stamps, {k: _values(mat, off, "<f8", n) for k, (off, n) in zip(keys, spans, strict=True)}
 
 
 def _decode_each(rows: list[bytes], imu: bool) -> tuple[np.ndarray, dict[str, np.ndarray]]:

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
 
-from analysis.bagread import STREAMS, BagReadError, _decode, load
+from analysis.bagread import STREAMS, BagReadError, Rows, _decode, load
 from bench_nodes import cdr, contract
 from tests.conftest import REPO
 
@@ -70,10 +70,10 @@ def test_mixed_shapes_fall_back_to_per_message_decoding() -> None:
     msgs = [a.encode(1, k, (0.1 * k, 0.2), (), (0.0, 1.0)) for k in range(5)]
     msgs.insert(2, b.encode(1, 99, (9.0, 8.0), (), (1.0, 0.0)))
     same_len = np.frombuffer(b"".join(msgs), np.uint8).reshape(len(msgs), -1)
-    st, f = _decode([same_len], imu=False)  # one matrix, but a frame differs: fallback
+    st, f = _decode([Rows.of(same_len)], imu=False)  # one length, a frame differs: fallback
     assert st.tolist() == [10**9 + k for k in (0, 1, 99, 2, 3, 4)]
     assert f["position"][2].tolist() == [9.0, 8.0]
-    st, f = _decode([same_len, c.encode(2, 0, (5.0,), (), (0.0,))], imu=False)
+    st, f = _decode([Rows.of(same_len), c.encode(2, 0, (5.0,), (), (0.0,))], imu=False)
     assert f["position"].shape == (7, 2) and np.isnan(f["position"][6, 1])
 
 
