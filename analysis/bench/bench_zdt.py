@@ -2,6 +2,7 @@
 
     .venv/bin/python analysis/bench/bench_zdt.py [--seeds 10] [--generations 3000] [--jobs 1]
         [--problems zdt1,zdt2,zdt3,zdt6] [--algorithms ours-nsga2,ours-improved,...] [--json PATH]
+    .venv/bin/python analysis/bench/bench_zdt.py --load a.json b.json   # one table of saved runs
 
 Settings of the paper's Sect. 3.1: population 50, 3000 generations, crossover probability 0.9,
 mutation probability 0.1 (here per variable), SBX and polynomial-mutation indices 20. Every
@@ -147,6 +148,26 @@ def table(summary: dict[str, dict[str, dict[str, tuple[float, float]]]], algos: 
     return "\n".join(lines)
 
 
+def _print_saved(paths: list[str]) -> int:
+    runs: list[dict[str, Any]] = []
+    for path in paths:
+        try:
+            with open(path) as fh:
+                doc = json.load(fh)
+            runs.extend(doc["runs"])
+        except (OSError, ValueError, KeyError) as exc:
+            print(f"bench_zdt: cannot read runs from '{path}': {exc}", file=sys.stderr)
+            return 2
+        s = doc["settings"]
+        print(
+            f"{path}: pop {s['pop_size']}, {s['generations']} generations, pc {s['pc']}, "
+            f"pm {s['pm']}/variable, {doc['seeds']} seeds, pymoo {doc['pymoo'] or 'absent'}"
+        )
+    algos = list(dict.fromkeys(r["algorithm"] for r in runs))
+    print(table(summarise(runs), algos))
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=int, default=10, help="runs per algorithm (seeds 0..n-1)")
@@ -160,7 +181,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--algorithms", default=",".join(OURS + PYMOO))
     ap.add_argument("--jobs", type=int, default=1, help="runs in parallel processes")
     ap.add_argument("--json", metavar="PATH", help="also write every run and the summary here")
+    ap.add_argument(
+        "--load", nargs="+", metavar="JSON", help="print one table of runs saved by --json; no runs"
+    )
     args = ap.parse_args(argv)
+    if args.load:
+        return _print_saved(args.load)
 
     version = pymoo_version()
     algos = [a for a in args.algorithms.split(",") if a]
