@@ -63,15 +63,13 @@ class Bag:
 
 
 def mcap_path(path: Path) -> Path:
-    """The MCAP file of a bag folder (or the file itself)."""
-    if path.is_dir():
-        files = sorted(path.glob("*.mcap"))
-        if not files:
-            raise BagReadError(f"'{path}' holds no .mcap file")
-        return files[0]
-    if not path.exists():
-        raise BagReadError(f"'{path}' not found")
-    return path
+    """The MCAP file of a bag folder (or the file itself): :func:`bench_nodes.bag.mcap_file`."""
+    from bench_nodes.bag import RecordingError, mcap_file
+
+    try:
+        return mcap_file(path)
+    except RecordingError as exc:
+        raise BagReadError(str(exc)) from None
 
 
 def load(path: str | Path) -> Bag:

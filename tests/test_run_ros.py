@@ -136,6 +136,19 @@ def test_run_refuses_an_existing_bag_and_an_infeasible_road(
     assert not _vbench_procs()
 
 
+def _ramp_start(bag_path: Path, duration_s: float, seed: int):
+    """The bag, setpoint stamps and positions, and the first setpoint that leaves the nominal
+    road (class D, 15 km/h, 0.1 Hz high-pass, 2 s ramps): where the ramp-down began."""
+    from analysis.bagread import load
+
+    bag = load(bag_path)
+    sp = bag.stamps[contract.ACTUATOR_SETPOINT.name]
+    pos = bag.fields[contract.ACTUATOR_SETPOINT.name]["position"][:, 0]
+    spec = make_spec(road_class="D", speed_kmh=15, duration_s=duration_s, highpass_hz=0.1)
+    w_nom, _, _ = played(generate(spec, 1000, seed), 2.0, 2.0)
+    return bag, sp, pos, int(np.nonzero(pos != w_nom[: pos.size])[0][0])
+
+
 def test_limit_trip_ramps_down_smoothly_and_is_recorded(
     ros_env: dict[str, str], tmp_path: Path
 ) -> None:
@@ -153,14 +166,7 @@ def test_limit_trip_ramps_down_smoothly_and_is_recorded(
     assert r.returncode == 4, r.stderr[-2000:]
     s = json.loads(r.stdout)
     assert s["outcome"] == "tripped" and "suspension travel" in s["outcome_reason"]
-    from analysis.bagread import load
-
-    bag = load(tmp_path / "trip")
-    sp = bag.stamps[contract.ACTUATOR_SETPOINT.name]
-    pos = bag.fields[contract.ACTUATOR_SETPOINT.name]["position"][:, 0]
-    spec = make_spec(road_class="D", speed_kmh=15, duration_s=15, highpass_hz=0.1)
-    w_nom, _, _ = played(generate(spec, 1000, 1), 2.0, 2.0)
-    k_ramp = int(np.nonzero(pos != w_nom[: pos.size])[0][0])
+    bag, sp, pos, k_ramp = _ramp_start(tmp_path / "trip", 15, 1)
     # the offending sample: the first displacement reading beyond the trip limit
     disp = bag.fields[contract.DISPLACEMENT.name]["position"][:, 0]
     k_trip = int(np.nonzero(np.abs(disp - 0.125) > 0.020)[0][0])
@@ -191,14 +197,7 @@ def test_estop_mid_run_ramps_down_within_the_gate(
     assert r.returncode == 4, r.stderr[-2000:]
     s = json.loads(r.stdout)
     assert s["outcome"] == "tripped" and "e-stop" in s["outcome_reason"], s["outcome_reason"]
-    from analysis.bagread import load
-
-    bag = load(tmp_path / "estop")
-    sp = bag.stamps[contract.ACTUATOR_SETPOINT.name]
-    pos = bag.fields[contract.ACTUATOR_SETPOINT.name]["position"][:, 0]
-    spec = make_spec(road_class="D", speed_kmh=15, duration_s=12, highpass_hz=0.1)
-    w_nom, _, _ = played(generate(spec, 1000, 2), 2.0, 2.0)
-    k_ramp = int(np.nonzero(pos != w_nom[: pos.size])[0][0])
+    _, sp, pos, k_ramp = _ramp_start(tmp_path / "estop", 12, 2)
     stamps = []
     with AnyReader([tmp_path / "estop"]) as rd:
         conns = [c for c in rd.connections if c.topic == contract.STATUS.name]

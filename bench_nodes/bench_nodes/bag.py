@@ -203,6 +203,18 @@ def stamp_ns(cdr: bytes) -> int | None:
     return sec * 1_000_000_000 + nsec
 
 
+def mcap_file(path: Path) -> Path:
+    """The MCAP file of a bag folder (its first ``*.mcap``), or the file itself."""
+    if path.is_dir():
+        files = sorted(path.glob("*.mcap"))
+        if not files:
+            raise RecordingError(f"'{path}' holds no .mcap file")
+        return files[0]
+    if not path.exists():
+        raise RecordingError(f"bag '{path}' not found")
+    return path
+
+
 def recover(folder: Path) -> dict[str, Any]:
     """Repair a bag whose recorder died (no footer, a torn last chunk).
 

@@ -54,7 +54,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from bench_nodes import contract
-from bench_nodes.bag import RecordingError
+from bench_nodes.bag import RecordingError, mcap_file
 from bench_nodes.errors import VbenchError
 from bench_nodes.spinning import run_node
 
@@ -93,18 +93,6 @@ class Window:
     data: list[bytes]
     start_ns: int
     period_ns: int
-
-
-def mcap_file(path: Path) -> Path:
-    """The MCAP file of a bag folder (its first ``*.mcap``), or the file itself."""
-    if path.is_dir():
-        files = sorted(path.glob("*.mcap"))
-        if not files:
-            raise RecordingError(f"'{path}' holds no .mcap file")
-        return files[0]
-    if not path.exists():
-        raise RecordingError(f"bag '{path}' not found")
-    return path
 
 
 def _policy(value: Any, names: dict[int, str]) -> str:
