@@ -11,6 +11,15 @@ records in memory: a 2 h bag is read in chunk-sized pieces. It checks
 - that each chunk's message indexes list exactly the messages the chunk holds;
 - the data section CRC (when the writer wrote one) and the summary CRC.
 
+A CRC of 0 means "not computed" (MCAP's definition; rosbag2's default chunks carry none): such
+a chunk is checked by its framing, its decompression and its message indexes only. A chunk
+whose CRC field alone is damaged (stored and computed CRC differ in one byte, its records
+parse and match its message indexes exactly) keeps its messages, and the fault is reported;
+when the file has a data section CRC, the repair is proven by it (:meth:`Scan.data_crc_ok`
+with the corrections applied). A one- or two-byte flip in the leading magic, or in the header's
+profile when every schema is ``ros2msg``, is a damaged header, not a foreign file: it is
+reported and the scan goes on past it.
+
 Framing lost mid-file (a damaged length) is re-found at the next record that checks: a chunk
 whose CRC matches, or a message index, metadata, data-end or footer record that parses to its
 exact length. Every finding is one line in :attr:`Scan.problems`.
@@ -65,6 +74,18 @@ class ChunkCheck:
     counts: dict[int, int] = field(default_factory=dict)  # messages per channel (good chunks)
     index: dict[int, list[tuple[int, int]]] = field(default_factory=dict)  # (log time, offset)
     indexed: dict[int, int] = field(default_factory=dict)  # per channel, from its indexes
+    crc_fault: tuple[int, int] | None = None  # (stored, computed) when only the CRC disagrees
+    index_ok: bool = True  # every message index that followed matched the chunk exactly
+
+
+@dataclass(frozen=True)
+class Correction:
+    """Bytes at ``offset`` of the file found as ``found`` and believed to have been
+    ``original``: a repair that the data section CRC can prove."""
+
+    offset: int
+    found: bytes
+    original: bytes
 
 
 @dataclass
@@ -85,6 +106,23 @@ class Scan:
     unknown_loss: list[str] = field(default_factory=list)  # regions whose messages are uncounted
     statistics: Statistics | None = None
     summary_ok: bool = False
+    metadata_at: list[int] = field(default_factory=list)  # file offset of each metadata record
+    corrections: list[Correction] = field(default_factory=list)  # repairs the scan made
+    data_crc_written: int = 0  # the data end record's CRC; 0: not computed (or no data end)
+    data_crc_found: int = 0  # CRC of the data section as found
+    data_end: int | None = None  # offset of the data end record
+
+    def data_crc_ok(self, extra: tuple[Correction, ...] = ()) -> bool | None:
+        """Whether the data section CRC matches once :attr:`corrections` and ``extra`` are
+        applied: True proves every record of the data section as corrected (to CRC-32
+        strength); None when the writer computed no data CRC (nothing can be proven)."""
+        if not self.data_crc_written or self.data_end is None:
+            return None
+        crc = self.data_crc_found
+        for c in (*self.corrections, *extra):
+            crc ^= crc_change(bytes(a ^ b for a, b in zip(c.found, c.original, strict=True)),
+                              self.data_end - c.offset - len(c.found))  # fmt: skip
+        return crc == self.data_crc_written
 
     @property
     def ok(self) -> bool:
@@ -95,7 +133,7 @@ class Scan:
         """Messages per channel in the chunks that check."""
         out = dict(self.loose_counts)
         for c in self.chunks:
-            for ch, n in c.counts.items():
+            for ch, n in (c.counts if c.ok else {}).items():
                 out[ch] = out.get(ch, 0) + n
         return out
 
@@ -120,6 +158,32 @@ def _read_at(fh: BinaryIO, pos: int, n: int) -> bytes:
     return fh.read(n)
 
 
+def crc_change(delta: bytes, trailing: int) -> int:
+    """How a CRC-32 changes when ``delta`` is XORed into the data ``trailing`` bytes before
+    its end (CRC-32 is affine: the change depends on the delta and its distance to the end
+    only). Streams the trailing zeros: about a second per GiB."""
+    block = bytes(min(trailing, 1 << 22))
+    a, b = zlib.crc32(delta), zlib.crc32(bytes(len(delta)))
+    left = trailing
+    while left > 0:
+        piece = block if left >= len(block) else block[:left]
+        a, b = zlib.crc32(piece, a), zlib.crc32(piece, b)
+        left -= len(piece)
+    return a ^ b
+
+
+def one_byte_apart(a: int, b: int) -> bool:
+    """Whether two 32-bit values differ, and only within one of their four bytes."""
+    d = a ^ b
+    return d != 0 and any(d & ~(0xFF << (8 * i)) == 0 for i in range(4))
+
+
+def bytes_apart(a: bytes, b: bytes) -> int:
+    """How many bytes two equal-length strings differ in (more than either's length if the
+    lengths differ)."""
+    return sum(x != y for x, y in zip(a, b, strict=True)) if len(a) == len(b) else len(a) + 1
+
+
 def _parse(cls: type, body: bytes) -> object:
     """Parse a record body with the mcap library, requiring it to use every byte."""
     stream = ReadDataStream(io.BytesIO(body))
@@ -135,7 +199,17 @@ def _parse(cls: type, body: bytes) -> object:
 
 def chunk_records(body: bytes | memoryview) -> bytes:
     """The decompressed, CRC-checked records of a chunk record body (the record without its
-    opcode and length); raises CorruptRecordError."""
+    opcode and length; a CRC of 0 is "not computed"); raises CorruptRecordError."""
+    data, stored, computed = decode_chunk(body)
+    if stored != computed:
+        raise CorruptRecordError("chunk fails its CRC")
+    return data
+
+
+def decode_chunk(body: bytes | memoryview) -> tuple[bytes, int, int]:
+    """(records, stored CRC, computed CRC) of a chunk record body whose framing and
+    decompression check; the computed CRC is 0 when the stored one is (not computed).
+    Raises CorruptRecordError."""
     try:
         usize, crc, clen = struct.unpack_from("<QII", body, 16)
         comp = bytes(body[32 : 32 + clen]).decode()
@@ -166,11 +240,7 @@ def chunk_records(body: bytes | memoryview) -> bytes:
     data = bytes(data)
     if len(data) != usize:
         raise CorruptRecordError("chunk decompresses to the wrong size")
-    if crc == 0:
-        raise CorruptRecordError("chunk has no CRC: its messages cannot be shown intact")
-    if zlib.crc32(data) != crc:
-        raise CorruptRecordError("chunk fails its CRC")
-    return data
+    return data, crc, zlib.crc32(data) if crc else 0
 
 
 def inner_records(data: bytes) -> Iterator[tuple[int, int, bytes]]:
@@ -186,9 +256,11 @@ def inner_records(data: bytes) -> Iterator[tuple[int, int, bytes]]:
         pos += 9 + n
 
 
-def chunk_messages(body: bytes) -> Iterator[Message]:
-    """The messages of a chunk record body that checks."""
-    for op, _, rec in inner_records(chunk_records(body)):
+def chunk_messages(body: bytes, check_crc: bool = True) -> Iterator[Message]:
+    """The messages of a chunk record body that checks (``check_crc`` False: a chunk whose
+    CRC field alone the scan found damaged)."""
+    records = chunk_records(body) if check_crc else decode_chunk(body)[0]
+    for op, _, rec in inner_records(records):
         if op == OP_MESSAGE:
             ch, seq, log, pub = _MSG_HEAD.unpack_from(rec)
             yield Message(channel_id=ch, sequence=seq, log_time=log, publish_time=pub,
@@ -197,8 +269,10 @@ def chunk_messages(body: bytes) -> Iterator[Message]:
 
 def _check_chunk(scan: Scan, pos: int, body: bytes) -> ChunkCheck:
     try:
-        data = chunk_records(body)
+        data, stored, computed = decode_chunk(body)
         check = ChunkCheck(pos, True)
+        if stored != computed:
+            check = ChunkCheck(pos, False, "chunk fails its CRC", crc_fault=(stored, computed))
         for op, off, rec in inner_records(data):
             if op == OP_SCHEMA:
                 s = _parse(Schema, rec)
@@ -217,6 +291,28 @@ def _check_chunk(scan: Scan, pos: int, body: bytes) -> ChunkCheck:
         return check
     except CorruptRecordError as exc:
         return ChunkCheck(pos, False, str(exc))
+
+
+def _settle(scan: Scan, chunk: ChunkCheck | None) -> None:
+    """Decide a chunk whose CRC alone disagrees, once its message indexes have been read:
+    kept when the stored and computed CRC differ in one byte (the CRC field was hit) and its
+    records match the indexes exactly; the CRC field is then a correction."""
+    if chunk is None or chunk.crc_fault is None:
+        return
+    stored, computed = chunk.crc_fault
+    n = sum(chunk.counts.values())
+    matched = chunk.index_ok and chunk.indexed == chunk.counts
+    if matched and one_byte_apart(stored, computed):
+        chunk.ok = True
+        scan.corrections.append(Correction(chunk.offset + 33, struct.pack("<I", stored),
+                                           struct.pack("<I", computed)))  # fmt: skip
+        scan.problems.append(
+            f"chunk at byte {chunk.offset}: its CRC field is damaged (stored {stored:#010x}, "
+            f"computed {computed:#010x}, one byte apart) while its {n} messages match their "
+            "message index: kept"
+        )
+    else:
+        scan.problems.append(f"chunk at byte {chunk.offset}: chunk fails its CRC")
 
 
 def _resync(fh: BinaryIO, start: int, size: int) -> int | None:
@@ -266,11 +362,15 @@ def scan(path: Path) -> Scan:
     with open(path, "rb") as fh:
         fh.seek(0, io.SEEK_END)
         size = fh.tell()
-        if _read_at(fh, 0, 8) != MAGIC:
-            raise CorruptRecordError(f"'{path}' is not an MCAP file")
+        magic = _read_at(fh, 0, 8)
+        if magic != MAGIC:
+            if bytes_apart(magic, MAGIC) > 2:
+                raise CorruptRecordError(f"'{path}' is not an MCAP file")
+            out.problems.append(f"the leading magic is damaged ({magic!r}): repaired")
+            out.corrections.append(Correction(0, magic, MAGIC))
         pos = 8
         last_chunk: ChunkCheck | None = None
-        data_crc = zlib.crc32(MAGIC)
+        data_crc = zlib.crc32(magic)  # as found: corrections are applied after
         data_end: int | None = None  # offset of the data end record
         written_data_crc: int | None = None
         summary_start: int | None = None
@@ -290,9 +390,10 @@ def scan(path: Path) -> Scan:
                 if op == OP_HEADER and pos == 8:
                     out.profile = _parse(Header, body).profile  # type: ignore[attr-defined]
                 elif op == OP_CHUNK:
+                    _settle(out, last_chunk)
                     last_chunk = _check_chunk(out, pos, body)
                     out.chunks.append(last_chunk)
-                    if not last_chunk.ok:
+                    if not last_chunk.ok and last_chunk.crc_fault is None:
                         out.problems.append(f"chunk at byte {pos}: {last_chunk.reason}")
                 elif op == OP_MESSAGE_INDEX:
                     mi = _parse(MessageIndex, body)
@@ -300,10 +401,12 @@ def scan(path: Path) -> Scan:
                         raise CorruptRecordError("a message index precedes every chunk")
                     ch, recs = mi.channel_id, mi.records  # type: ignore[attr-defined]
                     last_chunk.indexed[ch] = last_chunk.indexed.get(ch, 0) + len(recs)
-                    if last_chunk.ok and sorted(recs) != sorted(last_chunk.index.get(ch, [])):
-                        out.problems.append(
-                            f"message index at byte {pos} does not match its chunk (rebuilt)"
-                        )
+                    if sorted(recs) != sorted(last_chunk.index.get(ch, [])):
+                        last_chunk.index_ok = False
+                        if last_chunk.ok:
+                            out.problems.append(
+                                f"message index at byte {pos} does not match its chunk (rebuilt)"
+                            )
                 elif op == OP_SCHEMA:
                     s = _parse(Schema, body)
                     out.schemas.setdefault(s.id, s)  # type: ignore[attr-defined]
@@ -318,6 +421,7 @@ def scan(path: Path) -> Scan:
                     out.loose_counts[ch] = out.loose_counts.get(ch, 0) + 1
                 elif op == OP_METADATA and data_end is None:
                     out.metadata.append(_parse(Metadata, body))  # type: ignore[arg-type]
+                    out.metadata_at.append(pos)
                 elif op == OP_ATTACHMENT and data_end is None:
                     att = _parse(Attachment, body)
                     (crc,) = struct.unpack_from("<I", body, len(body) - 4)
@@ -325,6 +429,8 @@ def scan(path: Path) -> Scan:
                         raise CorruptRecordError(f"attachment at byte {pos} fails its CRC")
                     out.attachments.append(att)  # type: ignore[arg-type]
                 elif op == OP_DATA_END and n == 4:
+                    _settle(out, last_chunk)
+                    last_chunk = None
                     data_end = pos
                     (written_data_crc,) = struct.unpack("<I", body)
                     summary_start = pos + 9 + n
@@ -341,6 +447,7 @@ def scan(path: Path) -> Scan:
                 else:
                     raise CorruptRecordError(f"unknown record opcode {op} at byte {pos}")
             except CorruptRecordError as exc:
+                _settle(out, last_chunk)
                 nxt = _resync(fh, pos + 1, size)
                 if nxt is None:  # nothing that checks follows: the file ends here
                     out.truncated = True
@@ -357,24 +464,49 @@ def scan(path: Path) -> Scan:
             if data_end is None:
                 data_crc = zlib.crc32(head + body, data_crc)
             pos += 9 + n
+        _settle(out, last_chunk)
         if footer is None:
             out.truncated = True
             out.problems.append("the file has no footer: the recorder did not close it")
             if not out.unknown_loss:  # cut at a record boundary: what followed is unknown
                 out.unknown_loss.append(f"whatever was to follow byte {size}")
-        if written_data_crc and data_crc != written_data_crc:
+        out.data_crc_written, out.data_crc_found = written_data_crc or 0, data_crc
+        out.data_end = data_end
+        _mend_profile(out)
+        if out.data_crc_ok() is False:
             where = ("" if any(not c.ok for c in out.chunks) or out.problems else
-                     " while every chunk and index checks: a metadata record, attachment, schema "
-                     "or channel outside the chunks may be damaged (kept as found)")  # fmt: skip
+                     " while every chunk and index checks: a metadata record, attachment, "
+                     "schema or channel outside the chunks is damaged (none proven)")  # fmt: skip
             out.problems.append(f"the data section fails its CRC{where}")
         if footer is not None and summary_start is not None:
             out.summary_ok = _summary_checks(fh, footer, summary_start, pos)
             if not out.summary_ok:
                 out.problems.append("the summary section fails its CRC")
             out.statistics = summary_stats
-    if not out.profile:
-        raise CorruptRecordError(f"'{path}' has no MCAP header")
     return out
+
+
+def _mend_profile(out: Scan) -> None:
+    """A header whose profile is damaged (or that does not parse) while every schema is
+    ``ros2msg`` and every channel ``cdr``: the profile is ``ros2``, and the fault is reported.
+    Raises CorruptRecordError when the header is gone and nothing says what the file is."""
+    ros2 = bool(out.schemas) and all(x.encoding == "ros2msg" for x in out.schemas.values())
+    ros2 = ros2 and all(c.message_encoding == "cdr" for c in out.channels.values())
+    if out.profile == "ros2" or (out.profile and not ros2):
+        return
+    if out.profile and bytes_apart(out.profile.encode(), b"ros2") == 1:
+        at = 8 + 9 + 4  # the profile string of the header record, after its length
+        out.corrections.append(Correction(at, out.profile.encode(), b"ros2"))
+        out.problems.append(f"the header's profile is damaged ({out.profile!r}): 'ros2', as "
+                            "every schema is ros2msg")  # fmt: skip
+        out.profile = "ros2"
+        return
+    if not out.profile and ros2:
+        out.problems.append("the header record is damaged: profile taken as 'ros2', as every "
+                            "schema is ros2msg")  # fmt: skip
+        out.profile = "ros2"
+        return
+    raise CorruptRecordError(f"'{out.path}' has no MCAP header")
 
 
 def _summary_checks(fh: BinaryIO, footer: Footer, summary_start: int, footer_end: int) -> bool:
