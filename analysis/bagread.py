@@ -26,7 +26,12 @@ import numpy as np
 
 from bench_nodes import cdr, contract
 from bench_nodes.errors import BagReadError
-from bench_nodes.mcapscan import CorruptRecordError, chunk_records, whole_file_crcs
+from bench_nodes.mcapscan import (
+    CorruptRecordError,
+    bytes_apart,
+    chunk_records,
+    whole_file_crcs,
+)
 
 MAGIC = b"\x89MCAP0\r\n"
 OP_CHUNK, OP_MESSAGE_INDEX, OP_MESSAGE = 0x06, 0x07, 0x05
@@ -58,18 +63,49 @@ class Bag:
         return json.loads(text) if text else {}
 
 
-def mcap_path(path: Path) -> Path:
-    """The MCAP file of a bag folder (or the file itself): :func:`bench_nodes.bag.mcap_file`."""
-    from bench_nodes.bag import RecordingError, mcap_file
+def mcap_paths(path: Path) -> list[Path]:
+    """The MCAP files of a bag folder, in order (rosbag2's split files ``_0``, ``_1`` ...), or
+    the file itself: :func:`bench_nodes.bag.bag_files`."""
+    from bench_nodes.bag import RecordingError, bag_files
 
+    if not path.exists():
+        raise BagReadError(f"bag '{path}' not found")
     try:
-        return mcap_file(path)
+        return bag_files(path) if path.is_dir() else [path]
     except RecordingError as exc:
         raise BagReadError(str(exc)) from None
 
 
+def recovery_note(bag: Bag) -> str | None:
+    """One warning line for a bag that ``vbench bag recover`` repaired (None otherwise)."""
+    run = bag.run
+    if run.get("outcome") != "recovered":
+        return None
+    lost = run.get("recovered_lost")
+    if lost is None:  # a bag recovered before the count had a key of its own
+        try:
+            lost = str(sum(json.loads(run.get("recovery", "{}")).get("lost", {}).values()))
+        except (ValueError, AttributeError, TypeError):
+            lost = "an unknown number of"
+    return (f"warning: '{bag.path}' was repaired by 'vbench bag recover': {lost} messages "
+            f"lost ({run.get('outcome_reason', '')})")  # fmt: skip
+
+
+def require_constants(bag: Bag) -> None:
+    """Refuse a bag whose run constants recovery could not prove (one line, naming them)."""
+    unknown = bag.run.get("run_constants_unknown", "")
+    if unknown:
+        raise BagReadError(
+            f"'{bag.path}': run constants unknown ({unknown}): its run record failed its CRC "
+            "and no intact copy agrees; it cannot be compared"
+        )
+
+
 def load(path: str | Path) -> Bag:
-    """Load a vbench bag (folder or .mcap).
+    """Load a bag (folder or .mcap): a vbench recording, or any rosbag2 MCAP bag with the
+    contract streams (uncompressed, zstd or lz4 chunks, CRCs computed or 0, one file or
+    several, message indexes or none). The run info is the ``vbench.run`` record, else
+    ``metadata.yaml``'s custom data.
 
     Raises:
         BagReadError: not found, not MCAP, truncated (suggesting ``vbench bag recover``),
@@ -77,13 +113,68 @@ def load(path: str | Path) -> Bag:
             not check: damage that ``vbench bag recover`` reports too), of another profile,
             or missing a contract stream channel.
     """
+    paths = mcap_paths(Path(path))
+    parts = [_load_file(p) for p in paths]
+    run: dict[str, str] = {}
+    for _, r in parts:
+        run = r or run
+    if not run:
+        run = _custom_data(Path(path))
+    groups: dict[str, list[list[Rows | bytes]]] = {t.name: [] for t in STREAMS}
+    for g, _ in parts:
+        for name, data in g.items():
+            groups[name].append(data)
+    p = paths[0]
+    stamps: dict[str, np.ndarray] = {}
+    fields: dict[str, dict[str, np.ndarray]] = {}
+    try:
+        for t in STREAMS:
+            imu = t is contract.ACCELEROMETER
+            decoded = [_decode(g, imu) for g in groups[t.name]]
+            st = np.concatenate([d[0] for d in decoded])
+            fl = {k: _concat([d[1][k] for d in decoded]) for k in decoded[0][1]}
+            order = np.argsort(st, kind="stable")
+            stamps[t.name] = st[order]
+            fields[t.name] = {k: v[order] for k, v in fl.items()}
+    except cdr.CdrError as exc:
+        raise BagReadError(f"'{p}': a message does not decode ({exc})") from None
+    return Bag(p, run, stamps, fields)
+
+
+def _concat(arrays: list[np.ndarray]) -> np.ndarray:
+    """Rows of several files' field arrays (of possibly different widths: NaN-padded)."""
+    if len(arrays) == 1:
+        return arrays[0]
+    if arrays[0].ndim == 1:
+        return np.concatenate(arrays)
+    width = max(a.shape[1] for a in arrays)
+    return np.concatenate([np.pad(a, ((0, 0), (0, width - a.shape[1])),
+                                  constant_values=np.nan) for a in arrays])  # fmt: skip
+
+
+def _custom_data(path: Path) -> dict[str, str]:
+    """``metadata.yaml``'s custom data (a rosbag2 bag's run info), or nothing."""
+    import yaml
+
+    meta = (path if path.is_dir() else path.parent) / "metadata.yaml"
+    try:
+        cd = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]["custom_data"]
+    except (OSError, yaml.YAMLError, KeyError, TypeError):
+        return {}
+    return {str(k): str(v) for k, v in cd.items()} if isinstance(cd, dict) else {}
+
+
+def _load_file(p: Path) -> tuple[dict[str, list[Rows | bytes]], dict[str, str]]:
+    """One MCAP file's contract streams (gathered, not decoded) and its ``vbench.run``."""
     from mcap.exceptions import McapError
     from mcap.reader import make_reader
 
-    p = mcap_path(Path(path))
     try:
         with open(p, "rb") as fh:
-            if fh.read(8) != MAGIC:
+            magic = fh.read(8)
+            if magic != MAGIC and bytes_apart(magic, MAGIC) <= 2:
+                raise BagReadError(f"'{p}' has a damaged MCAP magic; run 'vbench bag recover'")
+            if magic != MAGIC:
                 raise BagReadError(f"'{p}' is not an MCAP file")
             problem = whole_file_crcs(fh)  # what recover's scan would also find
             if problem is not None:
@@ -105,6 +196,9 @@ def load(path: str | Path) -> Bag:
             for rec in reader.iter_metadata():
                 if rec.name == "vbench.run":
                     run = dict(rec.metadata)
+            if not summary.chunk_indexes and sum(summary.statistics.channel_message_counts.values()
+                                                 if summary.statistics else [1]):  # fmt: skip
+                raise BagReadError(f"'{p}' has no chunk index (an unchunked MCAP): not supported")
             groups = _gather(fh, summary, {ids[t.name] for t in STREAMS})
     except BagReadError:
         raise
@@ -113,18 +207,7 @@ def load(path: str | Path) -> Bag:
             f"'{p}' is corrupted or truncated ({exc or type(exc).__name__}); "
             "run 'vbench bag recover'"
         ) from None
-    stamps: dict[str, np.ndarray] = {}
-    fields: dict[str, dict[str, np.ndarray]] = {}
-    try:
-        for t in STREAMS:
-            imu = t is contract.ACCELEROMETER
-            st, fl = _decode(groups.get(ids[t.name], []), imu)
-            order = np.argsort(st, kind="stable")
-            stamps[t.name] = st[order]
-            fields[t.name] = {k: v[order] for k, v in fl.items()}
-    except cdr.CdrError as exc:
-        raise BagReadError(f"'{p}': a message does not decode ({exc})") from None
-    return Bag(p, run, stamps, fields)
+    return {t.name: groups.get(ids[t.name], []) for t in STREAMS}, run
 
 
 def _gather(fh: Any, summary: Any, wanted: set[int]) -> dict[int, list[Rows | bytes]]:
@@ -137,16 +220,22 @@ def _gather(fh: Any, summary: Any, wanted: set[int]) -> dict[int, list[Rows | by
     begins: dict[int, list[np.ndarray]] = {c: [] for c in wanted}
     base = 0
     for ci in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
-        chans = [c for c in ci.message_index_offsets if c in wanted]
-        if not chans:
+        indexed = bool(ci.message_index_offsets)  # a writer may leave message indexes out
+        chans = [c for c in ci.message_index_offsets if c in wanted] if indexed else None
+        if chans == []:
             continue
         fh.seek(ci.chunk_start_offset)
         rec = fh.read(ci.chunk_length + ci.message_index_length)
         if len(rec) != ci.chunk_length + ci.message_index_length or rec[0] != OP_CHUNK:
             raise _CorruptError(f"chunk at {ci.chunk_start_offset}")
         records = _chunk_records(rec, ci)
-        for c in chans:
-            offs = _index_offsets(rec, ci.message_index_offsets[c] - ci.chunk_start_offset, c)
+        walked = None if indexed else _walk_offsets(records, wanted)
+        for c in chans if chans is not None else sorted(walked or {}):
+            offs = (
+                walked[c]
+                if walked is not None
+                else _index_offsets(rec, ci.message_index_offsets[c] - ci.chunk_start_offset, c)
+            )
             offsets[c].append(offs + base)
             ends[c].append(np.full(offs.size, base + len(records), dtype=np.int64))
             begins[c].append(np.full(offs.size, base, dtype=np.int64))
@@ -175,6 +264,23 @@ def _chunk_records(rec: bytes, ci: Any) -> bytes:
         return chunk_records(memoryview(rec)[9 : ci.chunk_length])
     except CorruptRecordError as exc:
         raise _CorruptError(f"chunk at {ci.chunk_start_offset}: {exc}") from None
+
+
+def _walk_offsets(records: bytes, wanted: set[int]) -> dict[int, np.ndarray]:
+    """Per wanted channel, the offsets of its message records in a chunk's records, found by
+    walking them (a chunk written without message indexes)."""
+    out: dict[int, list[int]] = {}
+    pos, end = 0, len(records)
+    while pos + 9 <= end:
+        op, n = struct.unpack_from("<BQ", records, pos)
+        if op == OP_MESSAGE and pos + 11 <= end:
+            (ch,) = struct.unpack_from("<H", records, pos + 9)
+            if ch in wanted:
+                out.setdefault(ch, []).append(pos)
+        pos += 9 + n
+    if pos != end:
+        raise _CorruptError("a record inside a chunk runs past it")
+    return {c: np.array(v, dtype=np.int64) for c, v in out.items()}
 
 
 def _index_offsets(rec: bytes, at: int, channel: int) -> np.ndarray:

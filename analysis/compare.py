@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from analysis.bagread import Bag, BagReadError, load
+from analysis.bagread import Bag, BagReadError, load, recovery_note, require_constants
 from analysis.spectra import psd, transmissibility
 from analysis.weighting import wk_weighted
 from bench_nodes import contract, iso8608
@@ -90,6 +90,7 @@ class RunSummary:
     window_s: tuple[float, float]
     series: dict[str, np.ndarray] = field(repr=False)
     spectra: dict[str, np.ndarray] = field(repr=False)
+    recovered: str | None = None  # the warning line of a bag that 'bag recover' repaired
 
 
 def _road_on_grid(bag: Bag, rec: RecordedRun) -> np.ndarray:
@@ -104,6 +105,7 @@ def _road_on_grid(bag: Bag, rec: RecordedRun) -> np.ndarray:
 def summarise(path: str | Path, seg_s: float = 20.0) -> RunSummary:
     """Load one bag and compute its indicators, spectra and road fit."""
     bag = load(path)
+    require_constants(bag)
     rec = from_bag(bag)
     run = bag.run
     fs, win = rec.fs_hz, rec.window.slice
@@ -167,6 +169,7 @@ def summarise(path: str | Path, seg_s: float = 20.0) -> RunSummary:
         window_s=(rec.window.start / fs, rec.window.stop / fs),
         series={"t": t, "road": w, "accel": a, "deflection": dz, "tyre_load": f_t},
         spectra={"f": f, "psd_accel": p_a, "psd_road": p_w, "h1": h1, "coherence": coh},
+        recovered=recovery_note(bag),
     )
 
 
@@ -213,6 +216,7 @@ class Comparison:
                     "seed": r.seed,
                     "road": r.road,
                     "road_fit_class": r.road_fit.road_class,
+                    "recovered": r.recovered,
                     **r.values,
                 }
                 for r in self.runs

@@ -148,6 +148,7 @@ def write_report(c: Comparison, out: Path) -> Path:
         "",
         table(c, markdown=True),
         "",
+        *[f"> **{r.recovered}**\n" for r in c.runs if r.recovered],
         f"![comparison]({bar.name})",
         "",
         "## Time histories",

@@ -510,9 +510,13 @@ def view(
         BagReadError: a bag is missing, corrupt or lacks run metadata.
         ViewerError: no viewer can be started, or ``save`` cannot be written.
     """
-    from analysis.bagread import load
+    from analysis.bagread import load, recovery_note
 
     loaded = [load(p) for p in bags]
+    for b in loaded:
+        note = recovery_note(b)
+        if note:
+            print(note, file=sys.stderr)
     runs = [prepare(b, n) for b, n in zip(loaded, run_names(loaded, name_by), strict=True)]
     n = decimate if decimate is not None else default_decimate(runs, save is not None)
     if save is not None:

@@ -272,7 +272,11 @@ def test_bag_in_a_folder_of_another_name(small: tuple[Path, dict], tmp_path: Pat
     res = _check_case(case, original)
     assert res["outcome"] == "recovered"
     assert sorted(p.name for p in case.iterdir()) == [
-        "bag_0.mcap", "bag_0.mcap.damaged", "metadata.yaml"]  # fmt: skip
+        "bag_0.mcap",
+        "bag_0.mcap.damaged",
+        "metadata.yaml",
+        "metadata.yaml.damaged",
+    ]
     with pytest.raises(RecordingError) as again:
         recover(case)
     assert "already recovered" in str(again.value)

@@ -56,7 +56,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from bench_nodes import contract
-from bench_nodes.bag import RecordingError, mcap_file
+from bench_nodes.bag import RecordingError, bag_files, mcap_file
 from bench_nodes.errors import VbenchError
 from bench_nodes.spinning import run_node
 
@@ -137,6 +137,25 @@ def default_topics(available: Sequence[str]) -> list[str]:
     return [t for t in available if t != contract.ESTOP.name]
 
 
+def _summary(f: Path, truncated: str) -> Any:
+    """A file's summary, with statistics; RecordingError when it has none (truncated)."""
+    from mcap.reader import make_reader
+
+    try:
+        with open(f, "rb") as fh:
+            if fh.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
+                raise RecordingError(f"'{f}' is not an MCAP file")
+            fh.seek(0)
+            summary = make_reader(fh).get_summary()
+    except RecordingError:
+        raise
+    except Exception as exc:  # any decode error (McapError, zstd, struct, EOF): a damaged file
+        raise RecordingError(f"{truncated} ({type(exc).__name__})") from None
+    if summary is None or summary.statistics is None:
+        raise RecordingError(truncated)
+    return summary
+
+
 def load_window(
     path: Path, topics: Sequence[str] | None, start_s: float = 0.0, duration_s: float = 0.0
 ) -> Window:
@@ -161,55 +180,51 @@ def load_window(
         raise RecordingError(f"start_s must be >= 0, got {start_s!r}")
     if not duration_s >= 0.0:
         raise RecordingError(f"duration_s must be > 0 (or 0 for the rest), got {duration_s!r}")
-    p = mcap_file(path)
+    files = bag_files(path) if path.is_dir() else [mcap_file(path)]
+    p = files[0]
     truncated = f"'{p}' is truncated or corrupted; run 'vbench bag recover {path}'"
-    try:
-        with open(p, "rb") as fh:
-            if fh.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
-                raise RecordingError(f"'{p}' is not an MCAP file")
-            fh.seek(0)
-            reader = make_reader(fh)
-            summary = reader.get_summary()
-            if summary is None or summary.statistics is None:
-                raise RecordingError(truncated)
-            by_topic = {c.topic: c for c in summary.channels.values()}
-            chosen = (
-                default_topics(list(by_topic)) if topics is None else list(dict.fromkeys(topics))
-            )
-            unknown = [t for t in chosen if t not in by_topic]
-            if unknown:
-                raise RecordingError(
-                    f"topic '{unknown[0]}' is not in '{p}' (it has {', '.join(sorted(by_topic))})"
-                )
-            if not chosen:
-                raise RecordingError(f"'{p}' has no topic to replay (the e-stop only on request)")
-            contract_qos = {t.name: t.qos for t in contract.TOPICS}
-            contract_qos[contract.LEGACY_STATUS] = contract.STATUS_QOS  # an older bag's
-            channels: list[ReplayChannel] = []
-            index: dict[int, int] = {}
-            for name in chosen:
-                ch = by_topic[name]
-                schema = summary.schemas.get(ch.schema_id)
-                if ch.message_encoding != "cdr" or schema is None or schema.name.count("/") != 2:
-                    raise RecordingError(f"channel '{name}' of '{p}' is not a ROS 2 CDR channel")
-                qos = qos_from_offered(ch.metadata.get("offered_qos_profiles", ""))
-                index[ch.id] = len(channels)
-                channels.append(ReplayChannel(
-                    name, schema.name, qos or contract_qos.get(name, DEFAULT_QOS)))  # fmt: skip
-            first_ns = summary.statistics.message_start_time
-            start_ns = first_ns + round(start_s * 1e9)
-            end_ns = start_ns + round(duration_s * 1e9) if duration_s > 0 else None
-            rows: list[tuple[int, int, bytes]] = []
-            fh.seek(0)
-            for _, ch, msg in make_reader(fh).iter_messages(
-                topics=chosen, log_time_order=False, starting_at=start_ns, ending_before=end_ns
-            ):
-                rows.append((msg.log_time - start_ns, index[ch.id], msg.data))
-    except RecordingError:
-        raise
-    except Exception as exc:  # any decode error (McapError, zstd, struct, EOF): a damaged file
-        raise RecordingError(f"{truncated} ({type(exc).__name__})") from None
-    bag_end_ns = summary.statistics.message_end_time
+    summaries = [_summary(f, truncated) for f in files]
+    by_topic: dict[str, Any] = {}
+    schemas: dict[str, Any] = {}
+    for s in summaries:
+        for c in s.channels.values():
+            by_topic.setdefault(c.topic, c)
+            schemas.setdefault(c.topic, s.schemas.get(c.schema_id))
+    chosen = default_topics(list(by_topic)) if topics is None else list(dict.fromkeys(topics))
+    unknown = [t for t in chosen if t not in by_topic]
+    if unknown:
+        raise RecordingError(
+            f"topic '{unknown[0]}' is not in '{p}' (it has {', '.join(sorted(by_topic))})"
+        )
+    if not chosen:
+        raise RecordingError(f"'{p}' has no topic to replay (the e-stop only on request)")
+    contract_qos = {t.name: t.qos for t in contract.TOPICS}
+    contract_qos[contract.LEGACY_STATUS] = contract.STATUS_QOS  # an older bag's
+    channels: list[ReplayChannel] = []
+    index: dict[str, int] = {}
+    for name in chosen:
+        ch, schema = by_topic[name], schemas[name]
+        if ch.message_encoding != "cdr" or schema is None or schema.name.count("/") != 2:
+            raise RecordingError(f"channel '{name}' of '{p}' is not a ROS 2 CDR channel")
+        qos = qos_from_offered(ch.metadata.get("offered_qos_profiles", ""))
+        index[name] = len(channels)
+        channels.append(ReplayChannel(
+            name, schema.name, qos or contract_qos.get(name, DEFAULT_QOS)))  # fmt: skip
+    first_ns = min(s.statistics.message_start_time for s in summaries)
+    bag_end_ns = max(s.statistics.message_end_time for s in summaries)
+    start_ns = first_ns + round(start_s * 1e9)
+    end_ns = start_ns + round(duration_s * 1e9) if duration_s > 0 else None
+    rows: list[tuple[int, int, bytes]] = []
+    for f in files:
+        try:
+            with open(f, "rb") as fh:
+                for _, ch, msg in make_reader(fh).iter_messages(
+                    topics=chosen, log_time_order=False, starting_at=start_ns,
+                    ending_before=end_ns,
+                ):  # fmt: skip
+                    rows.append((msg.log_time - start_ns, index[ch.topic], msg.data))
+        except Exception as exc:  # any decode error (McapError, zstd, struct, EOF)
+            raise RecordingError(f"{truncated} ({type(exc).__name__})") from None
     if not rows:
         span_s = (bag_end_ns - first_ns) * 1e-9
         raise RecordingError(

@@ -58,6 +58,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
             raise VbenchError(f"'{b}': {exc}") from None
     c = compare(runs, args.baseline)
+    for r in runs:
+        if r.recovered:
+            print(r.recovered, file=sys.stderr)
     if args.report:
         from analysis.report import write_report
 

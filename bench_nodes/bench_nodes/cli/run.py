@@ -38,8 +38,10 @@ def register(sub: Any) -> None:
     b = sub.add_parser("bag", help="bag tools")
     bsub = b.add_subparsers(dest="bag_command", required=True, parser_class=type(b))
     rec = bsub.add_parser("recover", help="check a bag and repair it after a crash or damage")
-    rec.add_argument("bag", type=Path)
-    rec.add_argument("--json", action="store_true")
+    rec.add_argument("bag", type=Path,
+                     help="a bag folder (metadata.yaml and its .mcap files) or one .mcap file")
+    rec.add_argument("--json", action="store_true",
+                     help="print the verdict as JSON: kept and lost per topic, problems, files")
     rec.set_defaults(func=cmd_recover)
 
 
@@ -526,12 +528,17 @@ def cmd_recover(args: argparse.Namespace) -> int:
         print()
     elif res["intact"]:
         print(f"{res['file']} is intact: nothing to recover (outcome {res['outcome']!r})")
+    elif not res["damaged_copy"]:  # the MCAP is whole; metadata.yaml was rebuilt
+        total = sum(res["messages"].values())
+        print(f"{res['file']} is intact ({total} messages, outcome {res['outcome']!r}); "
+              f"{res['problems'][-1]}")  # fmt: skip
     else:
         total = sum(res["messages"].values())
         lost = sum(res["lost"].values())
         unknown = f"; uncounted: {'; '.join(res['lost_unknown'])}" if res["lost_unknown"] else ""
         print(f"recovered {total} messages into {res['file']}, lost {lost}{unknown} "
-              f"(damaged original kept as {res['damaged_copy']})")  # fmt: skip
+              f"(damaged original kept as {res['damaged_copy']}); run constants: "
+              f"{res['run_constants']}")  # fmt: skip
         for p in res["problems"]:
             print(f"  {p}")
     return 0
