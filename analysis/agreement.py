@@ -18,10 +18,12 @@ from pathlib import Path
 from analysis.bagread import load
 from bench_nodes.errors import VbenchError
 from bench_nodes.indicators import analysis_window, from_bag, from_states, spring_tyre_load
+from bench_nodes.samplegrid import Findings, describe
 
 
-def truth(bag_path: Path) -> tuple[str, dict[str, float], dict[str, float]]:
-    """(suspension, bag indicators, simulated true indicators) for one bag."""
+def truth(bag_path: Path) -> tuple[str, dict[str, float], dict[str, float], Findings]:
+    """(suspension, bag indicators, simulated true indicators, the bag's messages left off its
+    sample grid) for one bag."""
     from bench_nodes.playback import played
     from bench_nodes.road import generate, make_spec
     from sim_nodes.model import simulate
@@ -53,7 +55,7 @@ def truth(bag_path: Path) -> tuple[str, dict[str, float], dict[str, float]]:
     win = analysis_window(m_in, prof.n_samples, fs)
     spring = spring_tyre_load(veh.tyre_stiffness_n_per_m, r.tyre_deflection_m)
     true = from_states(r.a_s, r.deflection_m, r.f_tyre_n, win, spring)
-    return run["suspension"], rec.metrics.as_dict(), true.as_dict()
+    return run["suspension"], rec.metrics.as_dict(), true.as_dict(), rec.findings
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -66,12 +68,15 @@ def main(argv: list[str] | None = None) -> int:
     except (VbenchError, KeyError, ValueError) as exc:
         print(f"agreement: error: {exc}", file=sys.stderr)
         return 2
+    for name, _, _, findings in rows:
+        if findings:
+            print(f"agreement: warning: {name}: not used: {describe(findings)}", file=sys.stderr)
     print(f"{'suspension':<14} {'indicator':<18} {'bag':>10} {'simulated':>10} {'diff %':>8}")
-    for name, bag, sim in rows:
+    for name, bag, sim, _ in rows:
         for k in bag:
             d = 100 * (bag[k] - sim[k]) / sim[k]
             print(f"{name:<14} {k:<18} {bag[k]:>10.5g} {sim[k]:>10.5g} {d:>+8.3f}")
-    by = {name: (bag, sim) for name, bag, sim in rows}
+    by = {name: (bag, sim) for name, bag, sim, _ in rows}
     if {"hp_original", "hp_optimised"} <= set(by):
         (bo, so), (bp, sp) = by["hp_original"], by["hp_optimised"]
         rb = bp["rms_accel_mps2"] / bo["rms_accel_mps2"]

@@ -36,14 +36,17 @@ from bench_nodes import contract, iso8608
 from bench_nodes.errors import VbenchError
 from bench_nodes.indicators import (
     RecordedRun,
+    column,
     crest_factor,
     from_bag,
     peak,
+    require_window,
     rms,
     saturation_share,
     tyre_load_from_rod,
 )
 from bench_nodes.iso8608 import IsoFit
+from bench_nodes.samplegrid import Findings
 
 
 @dataclass(frozen=True)
@@ -90,15 +93,8 @@ class RunSummary:
     window_s: tuple[float, float]
     series: dict[str, np.ndarray] = field(repr=False)
     spectra: dict[str, np.ndarray] = field(repr=False)
-
-
-def _road_on_grid(bag: Bag, rec: RecordedRun) -> np.ndarray:
-    sp = bag.stamps[contract.ACTUATOR_SETPOINT.name]
-    k = (sp - sp[0]) // (1_000_000_000 // rec.fs_hz)
-    w = np.full(rec.accel_z.size, np.nan)
-    ok = k < w.size
-    w[k[ok]] = bag.fields[contract.ACTUATOR_SETPOINT.name]["position"][ok, 0]
-    return w
+    findings: Findings = field(default_factory=dict)
+    """Messages left off the run's sample grid, or not numbers (``samplegrid.Findings``)."""
 
 
 def summarise(path: str | Path, seg_s: float = 20.0) -> RunSummary:
@@ -110,13 +106,12 @@ def summarise(path: str | Path, seg_s: float = 20.0) -> RunSummary:
     kt, ct = float(run["tyre_stiffness_n_per_m"]), float(run["tyre_damping_n_s_per_m"])
     speed_kmh = float(run.get("speed_kmh", "nan"))
     a, wire, rod = rec.accel_z[win], rec.wire_m[win], rec.rod_m[win]
+    sp_name = contract.ACTUATOR_SETPOINT.name
+    require_window(bag.path, "setpoint", sp_name, rec.road_m, rec.placements[sp_name],
+                   rec.window, rec.findings)  # fmt: skip
+    w = rec.road_m[win]
     f_t = tyre_load_from_rod(rod, fs, kt, ct)
-    valid = int(np.sum(~np.isnan(rec.accel_z)))
-    wk = wk_weighted(rec.accel_z[:valid], fs)[win]  # filtered from the record's start
-    w_all = _road_on_grid(bag, rec)
-    w = w_all[win]
-    if np.isnan(w).any():
-        raise BagReadError(f"'{bag.path}': setpoints missing in the analysis window")
+    wk = wk_weighted(_wk_record(bag, rec), fs)[win]  # filtered from the record's start
     n = a.size
     seg = min(seg_s, n / fs / 4)  # at least 4 segments (7 with overlap) on short runs
     speed = speed_kmh / 3.6
@@ -128,16 +123,9 @@ def summarise(path: str | Path, seg_s: float = 20.0) -> RunSummary:
     f, p_a = psd(a, fs, seg)
     _, p_w = psd(w, fs, seg)
     _, h1, coh = transmissibility(w, a, fs, seg)
-    disp = bag.fields[contract.DISPLACEMENT.name]
-    k_disp = bag.stamps[contract.DISPLACEMENT.name] - bag.stamps[contract.DISPLACEMENT.name][0]
-    in_win = (k_disp // (1_000_000_000 // fs) >= rec.window.start) & (
-        k_disp // (1_000_000_000 // fs) < rec.window.stop
-    )
-    acc_f = bag.fields[contract.ACCELEROMETER.name]
-    k_acc = bag.stamps[contract.ACCELEROMETER.name] - bag.stamps[contract.ACCELEROMETER.name][0]
-    acc_in = (k_acc // (1_000_000_000 // fs) >= rec.window.start) & (
-        k_acc // (1_000_000_000 // fs) < rec.window.stop
-    )
+    disp_name, acc_name = contract.DISPLACEMENT.name, contract.ACCELEROMETER.name
+    on_disp = rec.placements[disp_name].grid
+    acc_cov0 = rec.placements[acc_name].grid(bag.fields[acc_name]["cov0"])
     dz = wire - wire.mean()
     values = {
         "rms_accel": rec.metrics.rms_accel_mps2,
@@ -149,9 +137,9 @@ def summarise(path: str | Path, seg_s: float = 20.0) -> RunSummary:
         "crest_accel": crest_factor(a),
         "peak_deflection": peak(dz),
         "peak_tyre_load": peak(f_t),
-        "sat_accel": saturation_share(acc_f["cov0"][acc_in] == -1.0),
-        "sat_wire": saturation_share(disp["effort"][in_win, 0] > 0.5),
-        "sat_rod": saturation_share(disp["effort"][in_win, 1] > 0.5),
+        "sat_accel": saturation_share(acc_cov0[win] == -1.0),
+        "sat_wire": saturation_share(on_disp(column(bag, disp_name, "effort", 0))[win] > 0.5),
+        "sat_rod": saturation_share(on_disp(column(bag, disp_name, "effort", 1))[win] > 0.5),
         "road_gd_n0": road_fit.gd_n0_m3,
     }
     t = np.arange(n) / fs + rec.window.start / fs
@@ -167,7 +155,26 @@ def summarise(path: str | Path, seg_s: float = 20.0) -> RunSummary:
         window_s=(rec.window.start / fs, rec.window.stop / fs),
         series={"t": t, "road": w, "accel": a, "deflection": dz, "tyre_load": f_t},
         spectra={"f": f, "psd_accel": p_a, "psd_road": p_w, "h1": h1, "coherence": coh},
+        findings=rec.findings,
     )
+
+
+def _wk_record(bag: Bag, rec: RecordedRun) -> np.ndarray:
+    """The accelerometer from the record's start to the end of its samples that follow the
+    window without a break, for the causal Wk filter (m/s^2).
+
+    Raises:
+        BagReadError: samples missing or NaN before the window's end.
+    """
+    acc = rec.accel_z
+    bad = np.flatnonzero(~np.isfinite(acc))
+    early = int(np.count_nonzero(bad < rec.window.stop))
+    if early:
+        raise BagReadError(f"'{bag.path}': {contract.ACCELEROMETER.name}: {early} samples "
+                           "missing or NaN in the record before the analysis window ends (the "
+                           "Wk filter runs from its start)")  # fmt: skip
+    after = bad[bad >= rec.window.stop]
+    return acc[: int(after[0]) if after.size else acc.size]
 
 
 @dataclass(frozen=True)
@@ -214,6 +221,7 @@ class Comparison:
                     "road": r.road,
                     "road_fit_class": r.road_fit.road_class,
                     **r.values,
+                    "findings": r.findings,
                 }
                 for r in self.runs
             ],

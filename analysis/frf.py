@@ -234,8 +234,8 @@ def record_from_bag(path: str | Path, channel: str, whole: bool = True) -> tuple
         BagReadError: for a bag that cannot be read, or samples missing.
     """
     from analysis.bagread import BagReadError, load
-    from analysis.compare import _road_on_grid
     from bench_nodes.indicators import from_bag
+    from bench_nodes.samplegrid import describe
 
     bag = load(path)
     rec = from_bag(bag, settle_s=0.0)
@@ -247,9 +247,10 @@ def record_from_bag(path: str | Path, channel: str, whole: bool = True) -> tuple
     except (KeyError, ValueError) as exc:
         raise BagReadError(f"'{bag.path}': run metadata lacks {exc}") from None
     seg = slice(0, m_in + n_run + m_out) if whole else slice(m_in, m_in + n_run)
-    w = _road_on_grid(bag, rec)[seg]
+    w = rec.road_m[seg]
     y = channel_from_sensors(channel, rec.accel_z, rec.wire_m, rec.rod_m, rec.fs_hz, kt, ct)
     y = y[seg]
     if w.size < seg.stop - seg.start or y.size < w.size or np.isnan(w).any() or np.isnan(y).any():
-        raise BagReadError(f"'{bag.path}': samples missing in the played record")
+        left = f" (not used: {describe(rec.findings)})" if rec.findings else ""
+        raise BagReadError(f"'{bag.path}': samples missing in the played record{left}")
     return Record(rec.fs_hz, w, y, str(path)), m_in, n_run

@@ -65,16 +65,17 @@ import sys
 import tempfile
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from analysis.bagread import Bag, BagReadError
+from analysis.bagread import Bag
 from bench_nodes import contract
 from bench_nodes.errors import VbenchError
 from bench_nodes.indicators import RunMetrics, Window
+from bench_nodes.samplegrid import Findings, describe
 
 if TYPE_CHECKING:
     import rerun as rr
@@ -144,6 +145,7 @@ class RunView:
     metrics: RunMetrics
     series: dict[str, tuple[np.ndarray, np.ndarray]]  # leaf -> (time since t0 (ns), values)
     spectra: dict[str, Spectrum]  # leaf -> spectrum
+    findings: Findings = field(default_factory=dict)  # left off the grid (samplegrid)
 
 
 def welch_segment(n: int) -> int:
@@ -222,65 +224,57 @@ def run_names(bags: Sequence[Bag], name_by: str = "suspension") -> list[str]:
     return out
 
 
-def _on_grid(stamps: np.ndarray, values: np.ndarray, t0: int, period: int, n: int) -> np.ndarray:
-    """Values at sample index (stamp - t0) // period, NaN where no sample arrived."""
-    k = (stamps - t0) // period
-    out = np.full(n, np.nan)
-    ok = (k >= 0) & (k < n)
-    out[k[ok]] = values[ok]
-    return out
-
-
 def prepare(bag: Bag, name: str) -> RunView:
-    """Everything ``vbench view`` logs for one bag.
+    """Everything ``vbench view`` logs for one bag: the time series hold the run's own
+    messages (placed on its sample grid, or a bench stream's before and after the run) with
+    finite values; what was left off the grid is on the info page.
 
     Raises:
         BagReadError: the bag lacks run metadata or samples in its analysis window.
     """
-    from bench_nodes.indicators import from_bag, tyre_load_from_rod
+    from bench_nodes.indicators import column, from_bag, require_window, tyre_load_from_rod
 
     rec = from_bag(bag)
-    fs = rec.fs_hz
+    fs, t0, win = rec.fs_hz, rec.clock.t0_ns, rec.window
     kt = float(bag.run["tyre_stiffness_n_per_m"])
     ct = float(bag.run["tyre_damping_n_s_per_m"])
-    sp_t = bag.stamps[contract.ACTUATOR_SETPOINT.name]
-    t0 = int(sp_t[0])
-    period = 1_000_000_000 // fs
-    win = rec.window
 
-    def in_window(stamps: np.ndarray) -> np.ndarray:
-        k = (stamps - t0) // period
-        return (k >= win.start) & (k < win.stop)
+    def own(topic: str, *values: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+        """(stamps - t0 (ns), in the window, values) of the run's own messages with finite
+        values."""
+        p = rec.placements[topic]
+        keep = (p.placed | p.around) & np.all(np.isfinite(np.stack(values, axis=1)), axis=1)
+        k = p.k[keep]
+        return bag.stamps[topic][keep] - t0, (k >= win.start) & (k < win.stop), [
+            v[keep] for v in values]  # fmt: skip
 
-    road = bag.fields[contract.ACTUATOR_SETPOINT.name]["position"][:, 0]
-    fb_t = bag.stamps[contract.ACTUATOR_FEEDBACK.name]
-    actuator = bag.fields[contract.ACTUATOR_FEEDBACK.name]["position"][:, 0]
-    acc_t = bag.stamps[contract.ACCELEROMETER.name]
-    accel = bag.fields[contract.ACCELEROMETER.name]["accel"][:, 2]
-    d_t = bag.stamps[contract.DISPLACEMENT.name]
-    disp = bag.fields[contract.DISPLACEMENT.name]["position"]
-    d_win = in_window(d_t)
-    wire = disp[:, 0] - np.mean(disp[d_win, 0])
-    load = tyre_load_from_rod(disp[:, 1], fs, kt, ct)
+    sp_name, fb_name = contract.ACTUATOR_SETPOINT.name, contract.ACTUATOR_FEEDBACK.name
+    acc_name, d_name = contract.ACCELEROMETER.name, contract.DISPLACEMENT.name
+    sp_t, _, (road,) = own(sp_name, column(bag, sp_name, "position", 0))
+    fb_t, _, (actuator,) = own(fb_name, column(bag, fb_name, "position", 0))
+    acc_t, _, (accel,) = own(acc_name, column(bag, acc_name, "accel", 2))
+    d_t, d_win, (wire, rod) = own(d_name, *(column(bag, d_name, "position", j) for j in (0, 1)))
+    wire = wire - np.mean(wire[d_win])
+    load = tyre_load_from_rod(rod, fs, kt, ct)
     load = load - np.mean(load[d_win])
     series = {
-        "road": (sp_t - t0, road),
-        "actuator": (fb_t - t0, actuator),
-        "sprung_accel": (acc_t - t0, accel),
-        "deflection": (d_t - t0, wire),
-        "tyre_load": (d_t - t0, load),
+        "road": (sp_t, road),
+        "actuator": (fb_t, actuator),
+        "sprung_accel": (acc_t, accel),
+        "deflection": (d_t, wire),
+        "tyre_load": (d_t, load),
     }
-    n_grid = rec.accel_z.size
-    road_w = _on_grid(sp_t, road, t0, period, n_grid)[win.slice]
+    require_window(bag.path, "setpoint", sp_name, rec.road_m, rec.placements[sp_name], win,
+                   rec.findings)  # fmt: skip
+    road_w = rec.road_m[win.slice]
     acc_w = rec.accel_z[win.slice]
-    if np.isnan(road_w).any():
-        raise BagReadError(f"'{bag.path}': setpoint samples missing in the analysis window")
     spectra = {
         "psd/sprung_accel": psd(acc_w, fs),
         "psd/road": psd(road_w, fs),
         "transmissibility": transmissibility(road_w, acc_w, fs),
     }
-    return RunView(name, bag.path, dict(bag.run), fs, win, rec.metrics, series, spectra)
+    return RunView(name, bag.path, dict(bag.run), fs, win, rec.metrics, series, spectra,
+                   rec.findings)  # fmt: skip
 
 
 def comparison_markdown(runs: Sequence[RunView]) -> str:
@@ -317,7 +311,11 @@ def comparison_markdown(runs: Sequence[RunView]) -> str:
 def info_markdown(r: RunView) -> str:
     """A run's metadata as markdown: short values in a table, the suspension YAML as a block."""
     short = {k: v for k, v in r.run.items() if "\n" not in v and len(v) <= 120}
-    lines = [f"# {r.name}", "", f"bag: `{r.bag_path}`", "", "| key | value |", "| --- | --- |"]
+    lines = [f"# {r.name}", "", f"bag: `{r.bag_path}`", ""]
+    if r.findings:
+        lines += [f"Not used (left off the sample grid, or not numbers): {describe(r.findings)}.",
+                  ""]  # fmt: skip
+    lines += ["| key | value |", "| --- | --- |"]
     lines += [f"| {k} | {v.replace('|', '/')} |" for k, v in sorted(short.items())]
     for key in _LONG_KEYS:
         if key in r.run and key not in short:
