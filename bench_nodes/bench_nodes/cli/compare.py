@@ -46,8 +46,10 @@ def _campaign_order(folder: Path, bags: list[Path]) -> list[Path]:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    """Load every bag (any bad one: one line, exit 2), compare, print, report."""
+    """Load every bag (any bad one: one line, exit 2), compare, print, report. A bag with
+    messages left off its sample grid (foreign stamps, NaN) gives one warning line on stderr."""
     from analysis.compare import compare, summarise, table
+    from bench_nodes.samplegrid import describe
 
     runs = []
     for b in expand(args.bags):
@@ -57,6 +59,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
             from bench_nodes.errors import VbenchError
 
             raise VbenchError(f"'{b}': {exc}") from None
+        if runs[-1].findings:
+            print(f"warning: '{b}': not used: {describe(runs[-1].findings)}", file=sys.stderr)
     c = compare(runs, args.baseline)
     if args.report:
         from analysis.report import write_report

@@ -258,7 +258,8 @@ def configure_network(args: argparse.Namespace) -> str:
     hardware = getattr(args, "hardware", False)
     if hardware and not args.realtime:
         raise ConfigError("--hardware runs on the bench's sample clock only: add --realtime "
-                          "(an accelerated or flow-windowed run cannot drive a real actuator)")
+                          "(an accelerated or flow-windowed run cannot drive a real "
+                          "actuator)")  # fmt: skip
     if hardware and args.flow_window is not None:
         raise ConfigError("--hardware takes no --flow-window: the real bench is never "
                           "flow-windowed")  # fmt: skip
@@ -335,18 +336,25 @@ def run_one(args: argparse.Namespace, run_spec: Any, quiet: bool = False) -> dic
     summary = execute(run_spec, show)
     if tty and not args.json and not quiet:
         print(file=sys.stderr)
-    try:
-        from analysis.bagread import load
-        from bench_nodes.indicators import from_bag
-
-        rec = from_bag(load(run_spec.bag))
-        summary.update(rec.metrics.as_dict())
-    except (VbenchError, ValueError) as exc:  # ValueError: a run shorter than the settle time
-        summary["metrics_error"] = str(exc)
+    summary.update(bag_metrics(run_spec.bag))
     # the pace of the road itself, first sample to last (startup and shutdown excluded)
     play_s = summary.get("play_s") or summary["road_wall_s"]
     summary["speedup"] = (run_spec.total_samples / 1000.0) / max(play_s, 1e-9)
     return summary
+
+
+def bag_metrics(bag: Path) -> dict[str, Any]:
+    """The run summary's indicators read back from the run's bag, with ``findings``: its
+    messages left off the run's sample grid (``bench_nodes.samplegrid``); or, for a bag that
+    gives none, ``metrics_error`` (one line)."""
+    from analysis.bagread import load
+    from bench_nodes.indicators import from_bag
+
+    try:
+        rec = from_bag(load(bag))
+    except (VbenchError, ValueError) as exc:  # ValueError: a run shorter than the settle time
+        return {"metrics_error": str(exc)}
+    return {**rec.metrics.as_dict(), "findings": rec.findings}
 
 
 def print_summary(s: dict[str, Any]) -> None:
@@ -363,14 +371,16 @@ def print_summary(s: dict[str, Any]) -> None:
         )
     for p in s.get("problems", []):
         print(f"  problem: {p}")
+    if s.get("findings"):
+        from bench_nodes.samplegrid import describe
+
+        print(f"warning: not used in the metrics: {describe(s['findings'])}")
     if "metrics_error" in s:
         print(f"no metrics: {s['metrics_error']}")
     if "rms_accel_mps2" in s:
         print(f"RMS sprung acceleration   {s['rms_accel_mps2']:.4f} m/s^2")
         print(f"RMS suspension deflection {s['rms_deflection_m'] * 1e3:.3f} mm")
         print(f"RMS tyre dynamic load     {s['rms_tire_load_n']:.1f} N")
-    elif s.get("metrics_error"):
-        print(f"metrics: {s['metrics_error']}")
     print(
         f"wall time  {s['wall_s']:.1f} s (road {s['road_wall_s']:.1f} s, "
         f"{s['speedup']:.2f}x real time)"
