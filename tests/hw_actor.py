@@ -6,8 +6,9 @@ Usage: python tests/hw_actor.py --after K --out f.json ACTION
   loaded machine (a CI run saw the actor act only after the whole road had been played), and a
   wall-clock delay from the first setpoint it saw moves with a late match: neither is used.
   ACTION: ``stop PID SECONDS`` (SIGSTOP, then SIGCONT after SECONDS), ``kill PID``
-  (SIGKILL), ``rogue SECONDS`` (publish neutral setpoints at 100 Hz as node
-  ``rogue_commander``), ``estop`` (latch /vbench/estop true).
+  (SIGKILL), ``rogue SECONDS [zero]`` (publish neutral setpoints at 100 Hz as node
+  ``rogue_commander``, stamped with this host's wall clock, or with ``zero`` left unset: 0 s,
+  0 ns, as from a driver that never fills its header), ``estop`` (latch /vbench/estop true).
 It writes ``{"action_ns": wall-clock ns when it acted, "sample": the road's sample then,
 "state": the road's state then, "total": its total samples}`` to --out.
 Plain rclpy, deliberately not vbench code but for the contract's names.
@@ -87,7 +88,8 @@ def main() -> None:
                 ex.spin_once(timeout_sec=max(0.0, nxt - time.monotonic()))
             nxt += 0.01
             m = JointState()
-            m.header.stamp.sec, m.header.stamp.nanosec = divmod(time.time_ns(), 10**9)
+            if a.action[2:] != ["zero"]:
+                m.header.stamp.sec, m.header.stamp.nanosec = divmod(time.time_ns(), 10**9)
             m.header.frame_id, m.name = "actuator", ["actuator"]
             m.position, m.velocity = [0.0], [0.0]
             pub.publish(m)

@@ -318,14 +318,22 @@ def test_road_node_stalled_longer_than_the_lead_gives_a_controlled_taper(
     assert tapers and fb_t[0] < tapers[0] < fb_t[-1]
 
 
+@pytest.mark.parametrize("stamps", ["wall", "zero"])
 def test_second_publisher_on_the_setpoint_topic_trips_and_is_named(
-    procs: Processes, ros_env: dict[str, str], tmp_path: Path
+    procs: Processes, ros_env: dict[str, str], tmp_path: Path, stamps: str
 ) -> None:
-    """Another process starts publishing setpoints mid-run: the supervisor trips, the bag names
-    the node, the ramp-down is smooth, and the stand-in never played the rogue's setpoints."""
+    """Another process starts publishing setpoints mid-run, stamped with its wall clock or left
+    unset (zero: issue 20, defect 9): the supervisor trips, the bag names the node, the
+    ramp-down is smooth, and the stand-in never played the rogue's setpoints. The run's summary
+    and `vbench compare` read the run on its own road's sample grid and report every rogue
+    setpoint as a finding (with zero stamps both used to end in a traceback: a 13 TiB grid
+    from stamp 0). The rogue starts at road sample 12000 (10 s into the run segment), so that
+    the analysis window (5 s after the ramp-in, to where the road's taper ends) is long enough
+    for compare's road fit."""
     stand_in(procs, ros_env)
     run = hw_run(procs, ros_env, tmp_path, "rogue", 12)
-    act = actor(procs, ros_env, tmp_path / "actor.json", 8000, "rogue", "3")
+    rogue = ("rogue", "3", *(["zero"] if stamps == "zero" else []))
+    act = actor(procs, ros_env, tmp_path / "actor.json", 12_000, *rogue)
     rc, s = finish(run, act)
     # the rogue's setpoints are in the recorded setpoint stream (foreign stamps), so the
     # recording is not clean: exit 5, with the trip and the rogue named in the reason
@@ -335,6 +343,20 @@ def test_second_publisher_on_the_setpoint_topic_trips_and_is_named(
     trip = next(t for t, kv in statuses(tmp_path / "rogue", "vbench_supervisor")
                 if kv.get("tripped"))  # fmt: skip
     print(f"rogue publisher: trip {(trip - started) * 1e-6:.0f} ms after it started (wall)")
+    from analysis.bagread import load
+
+    sp = contract.ACTUATOR_SETPOINT.name
+    sp_t = load(tmp_path / "rogue").stamps[sp]
+    foreign = sp_t.size - s["published"][sp]  # the road's own were all recorded
+    assert foreign > 0 and "metrics_error" not in s, s
+    assert math.isfinite(s["rms_accel_mps2"]) and sum(s["findings"][sp].values()) == foreign, s
+    if stamps == "zero":
+        assert s["findings"][sp] == {"outside": int(np.count_nonzero(sp_t == 0))}, s
+    r = subprocess.run([vbench_exe(), "compare", str(tmp_path / "rogue")], capture_output=True,
+                       text=True, cwd=REPO, timeout=300)  # fmt: skip
+    assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr
+    assert r.stderr.startswith(f"warning: '{tmp_path / 'rogue'}': not used: {sp} "), r.stderr
+    assert len(r.stderr.splitlines()) == 1 and r.stdout.startswith("metric"), r
 
 
 @pytest.mark.parametrize("how", ["limit", "estop"])
