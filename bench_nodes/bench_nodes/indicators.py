@@ -16,8 +16,9 @@ is the derivative of the reading after a zero-phase 4th-order Butterworth low-pa
 differentiated into the load.
 
 Entry points: :func:`from_states` (the simulator's true states), :func:`from_sensors` (sensor
-readings on the sample grid), :func:`from_bag` (a loaded bag: its sensor streams put on the
-sample grid by their stamps, k_t and c_t from the run's own metadata).
+readings on the sample grid), :func:`from_bag` (a loaded bag: its streams put on the run's own
+sample grid by their stamps, :mod:`bench_nodes.samplegrid`, with what was left off it as
+findings; k_t and c_t from the run's own metadata).
 """
 
 from __future__ import annotations
