@@ -171,11 +171,29 @@ def test_byte_flips_at_many_places(small: tuple[Path, dict], tmp_path: Path) -> 
             continue
         assert not res["intact"], f"a flip at byte {pos} went unnoticed"  # data CRC: none can
         outcomes["recovered"] += 1
-        if any(a <= pos < b for a, b in payload):
+        hit = [(a, b) for a, b in payload if a <= pos < b]
+        if hit and _same_records(data[slice(*hit[0])], bad[slice(*hit[0])]):
+            # zstd decodes some flipped bytes to the very same records (the chunk's CRC holds):
+            # nothing is lost, and the data section's CRC still names the damage
+            assert not res["lost"] and "data section fails its CRC" in res["problems"][0]
+        elif hit:
             outcomes["in_chunk"] += 1
             assert sum(res["lost"].values()) > 0 and "chunk" in res["problems"][0]
     assert outcomes["refused"] <= 1  # a flip in the header's magic or profile
     assert outcomes["in_chunk"] >= 10
+
+
+def _same_records(compressed: bytes, flipped: bytes) -> bool:
+    """Whether a flipped zstd chunk payload still decodes to the original's records."""
+    import zstandard
+
+    def records(b: bytes) -> bytes | None:
+        try:
+            return zstandard.ZstdDecompressor().decompressobj().decompress(b)
+        except zstandard.ZstdError:
+            return None
+
+    return records(flipped) == records(compressed)
 
 
 def test_truncation_at_many_offsets(small: tuple[Path, dict], tmp_path: Path) -> None:
