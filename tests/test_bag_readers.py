@@ -4,7 +4,8 @@ message deserialized), ``rerun mcap convert`` and ``rerun mcap check --full`` (n
 each node's status on its own topic). Bags with every node's status on the one legacy topic
 stay readable by compare, replay, recover and the analysis. And the bags
 hold what rosbag2 Jazzy writes: schemas byte for byte, publish time = send time never after
-log time = receive time, sequence 0, one metadata record per name.
+log time = receive time, sequence 0, one metadata record per name but ``rosbag2`` (at open and
+at close, the last one ``metadata.yaml``'s mapping).
 
 These tests read only what the bag and the readers say (message counts from the summary's
 statistics, not fixed numbers), so they hold for any regeneration of the reference bags.
@@ -35,6 +36,18 @@ STATUS_NODE = {t.name: node for node, t in contract.STATUS_BY_NODE.items()}
 RUNS = ["air_spring", "hp_original", "hp_optimised"]
 # a line in Rerun's log at level WARN or ERROR (its analytics banner has neither)
 LOG_PROBLEM = re.compile(r"\b(WARN|ERROR)\b|warning:|error:", re.IGNORECASE)
+# The one warning Rerun 0.41 logs on rosbag2 Jazzy's own bags: its SequentialWriter writes the
+# `rosbag2` record at open() and again at close() (rosbag2_cpp sequential_writer.cpp), and so
+# do we; Rerun merges records by name and keeps the last value. Seen word for word on rosbag2's
+# test bag rosbag2_cpp/test/rosbag2_cpp/bags/only_topics.mcap (jazzy branch).
+ROSBAG2_TWICE = (
+    "Key 'serialized_metadata' appears in multiple MCAP metadata records named 'rosbag2'"
+)
+
+
+def _log_problems(text: str) -> list[str]:
+    """Rerun's WARN/ERROR lines, but the one it logs on every rosbag2 bag (ROSBAG2_TWICE)."""
+    return [ln for ln in text.splitlines() if LOG_PROBLEM.search(ln) and ROSBAG2_TWICE not in ln]
 
 
 @pytest.fixture(scope="module")
@@ -86,7 +99,12 @@ def test_mcap_and_mcap_ros2_decode_every_message(bag: Path) -> None:
     assert backwards == 0  # each topic's (one publisher's) send times go forward
     assert set(last_pub) >= set(STATUS_NODE)  # road, bench, supervisor, recorder: all heard
     assert contract.LEGACY_STATUS not in last_pub
-    assert len(names) == len(set(names)), names  # no record name twice (Rerun warns)
+    twice = {n for n in names if names.count(n) > 1}
+    assert twice <= {"rosbag2"} and names.count("rosbag2") <= 2, names  # open and close
+    with open(mcap_file(bag), "rb") as fh:
+        last = [m for m in make_reader(fh).iter_metadata() if m.name == "rosbag2"][-1]
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert yaml.safe_load(last.metadata["serialized_metadata"]) == meta
 
 
 def test_rosbags_reads_every_message(bag: Path) -> None:
@@ -116,12 +134,13 @@ def test_schemas_are_rosbag2s_byte_for_byte(bag: Path) -> None:
 
 
 def test_rerun_converts_without_a_warning(bag: Path, tmp_path: Path) -> None:
+    """No WARN or ERROR line but the one rosbag2's own bags get (ROSBAG2_TWICE)."""
     rrd = tmp_path / "out.rrd"
     r = subprocess.run([str(BIN / "rerun"), "mcap", "convert", str(mcap_file(bag)),
                         "--application-id", "vbench", "-o", str(rrd)],
                        capture_output=True, text=True, timeout=600)  # fmt: skip
     assert r.returncode == 0, r.stderr[-2000:]
-    problems = [ln for ln in (r.stdout + r.stderr).splitlines() if LOG_PROBLEM.search(ln)]
+    problems = _log_problems(r.stdout + r.stderr)
     assert not problems, problems
     assert rrd.stat().st_size > 0
 
@@ -133,7 +152,7 @@ def _rerun_check(path: Path, full: bool = True) -> list[str]:
     r = subprocess.run([str(BIN / "rerun"), "mcap", "check", *args, str(path)],
                        capture_output=True, text=True, timeout=600)  # fmt: skip
     assert r.returncode == 0, r.stderr[-2000:]
-    problems = [ln for ln in (r.stdout + r.stderr).splitlines() if LOG_PROBLEM.search(ln)]
+    problems = _log_problems(r.stdout + r.stderr)
     assert not problems, problems
     return [ln.strip() for ln in r.stdout.splitlines() if ln.strip().startswith(("ok", "PROBLEM"))]
 

@@ -121,7 +121,7 @@ def test_accelerated_run_is_complete_and_opens_in_rosbags_and_rerun(
         imu = next(sc for sc in summ.schemas.values() if sc.name == "sensor_msgs/msg/Imu")
         assert imu.data.decode().count("MSG: ") == 4
         names = [m.name for m in rd.iter_metadata()]
-    assert names.count("rosbag2") == 1 and names.count("vbench.run") == 1
+    assert names.count("rosbag2") == 2 and names.count("vbench.run") == 1  # rosbag2: open, close
     assert names.count("vbench.run.start") == 1  # the open-time record has its own name
 
     # Rerun's own converter turns it into plottable scalars
@@ -240,11 +240,14 @@ def test_estop_mid_run_ramps_down_within_the_gate(
 def test_sigkill_of_the_recorder_after_n_samples_then_recover(
     procs: Processes, ros_env: dict[str, str], tmp_path: Path
 ) -> None:
-    """Kill -9 the recorder once its status says it has N setpoints: `vbench bag recover` gives
-    a bag rosbags reads whose setpoints are a gap-free prefix of the run from its first
-    sample, at least N minus one chunk's worth (the open chunk is what a crash loses; a chunk
-    closes at bag.CHUNK_BYTES, or 0.1 s, whichever first)."""
+    """Kill -9 the recorder once its status says it has N setpoints: the killed file has a
+    channel for every contract topic, /vbench/estop (no message on it) too, and rosbag2's
+    open-time record listing them; `vbench bag recover` gives a bag rosbags reads whose
+    setpoints are a gap-free prefix of the run from its first sample, at least N minus one
+    chunk's worth (the open chunk is what a crash loses; a chunk closes at bag.CHUNK_BYTES,
+    or 0.1 s, whichever first)."""
     from bench_nodes.bag import CHUNK_BYTES
+    from bench_nodes.mcapscan import scan
 
     n_kill = 4000
     bag = tmp_path / "crash"
@@ -268,6 +271,13 @@ def test_sigkill_of_the_recorder_after_n_samples_then_recover(
     seen = np.load(tmp_path / "probe.npz")
     at_kill = int(seen["recorded_at_kill"])
     assert at_kill >= n_kill
+    killed = scan(bag / "crash_0.mcap")
+    assert killed.truncated and not (bag / "metadata.yaml").exists()
+    assert {c.topic for c in killed.channels.values()} == {t.name for t in contract.TOPICS}
+    opened = [m for m in killed.metadata if m.name == "rosbag2"]
+    assert len(opened) == 1  # the open-time record; the close never came
+    listed = yaml.safe_load(opened[0].metadata["serialized_metadata"])["topics_with_message_count"]
+    assert {t["topic_metadata"]["name"] for t in listed} == {t.name for t in contract.TOPICS}
     with pytest.raises(Exception, match=r"truncated|recover"):
         from analysis.bagread import load
 
@@ -289,8 +299,10 @@ def test_sigkill_of_the_recorder_after_n_samples_then_recover(
     assert np.all(np.diff(st) == 1_000_000)  # gap-free, in order
     assert st.size > 0 and st[0] == seen["t0_stamps"][0]  # from the road's first sample
     one_chunk = CHUNK_BYTES // min(sizes)  # setpoints an open chunk can hold, at most
-    print(f"recorder said {at_kill} setpoints at the kill; recovered {st.size} "
-          f"(bound {at_kill - one_chunk})")
+    print(
+        f"recorder said {at_kill} setpoints at the kill; recovered {st.size} "
+        f"(bound {at_kill - one_chunk})"
+    )
     assert at_kill - one_chunk <= st.size
     # again: a second recovery is refused (the damaged original is kept, never overwritten)
     again = subprocess.run([vbench_exe(), "bag", "recover", str(bag)], capture_output=True,

@@ -2,18 +2,24 @@
 and ``<name>_0.mcap`` (profile ``ros2``), as rosbag2 Jazzy's MCAP storage writes them. No rclpy.
 
 The MCAP holds one ``ros2msg`` schema per type (:func:`bench_nodes.msgdefs.schema_text`, byte
-for byte rosbag2's), one ``cdr`` channel per topic, registered when the topic is first seen
-(rosbag2's MCAP storage keys its channels by topic name, whatever the publishers; ``rerun mcap
-check`` checks by topic name too, which is why each node has a status topic of its own),
-with ``offered_qos_profiles`` (one profile per real publisher) and ``topic_type_hash``
-metadata; messages with log time = the middleware's receive time, publish time = its source
-(send) time and sequence 0 (rosbag2 Jazzy fills in no sequence); a ``rosbag2`` metadata record
-(``serialized_metadata``) at close only: rosbag2 also writes one at open, under the same name
-and key, which Rerun's converter warns about, and a crashed bag gets its record from
-``vbench bag recover``; a ``vbench.run.start`` record at open and a ``vbench.run`` record at
-close with the run's configs and outcome. zstd chunks are closed at least every ``flush_s``
-seconds, so that a crash loses no more than that; the data section carries a CRC, so that
-damage outside the chunks is found too (:mod:`bench_nodes.mcapscan`).
+for byte rosbag2's), one ``cdr`` channel per topic, keyed by topic name whatever the
+publishers, as rosbag2's MCAP storage does (``rerun mcap check`` checks by topic name too, which
+is why each node has a status topic of its own), with ``offered_qos_profiles`` and
+``topic_type_hash`` metadata; ``metadata.yaml`` lists each topic with the same profiles
+(rosbags matches the two). Messages have log time = the middleware's receive time, publish
+time = its source (send) time and sequence 0 (rosbag2 Jazzy fills in no sequence).
+
+Records: a ``rosbag2`` record (key ``serialized_metadata``, the ``metadata.yaml`` mapping) at
+open and again at close, as rosbag2 Jazzy's ``SequentialWriter`` writes one on ``open`` and
+on ``close`` (readers take the last; Rerun 0.41 warns about the repeated key on rosbag2's own
+bags as on ours); a ``vbench.run.start`` record at open and a ``vbench.run`` record at close
+with the run's configs and outcome.
+
+Crash safety: zstd chunks, closed at least every ``FLUSH_S`` seconds while messages come, so
+that a SIGKILL loses the open chunk only. mcap's writer keeps schema and channel records in the
+open chunk and writes no chunk without a message, so a bag's channels reach the file with its
+first chunk. The data section carries a CRC, so that damage outside the chunks is found too
+(:mod:`bench_nodes.mcapscan`).
 """
 
 from __future__ import annotations
@@ -36,6 +42,7 @@ ROSBAG2_VERSION = 9
 INFINITE = {"sec": 9223372036, "nsec": 854775807}
 CHUNK_BYTES = 256 * 1024
 FLUSH_S = 0.1
+ROSBAG2_RECORD = "rosbag2"  # rosbag2's own record, key "serialized_metadata": at open and close
 RUN_RECORD = "vbench.run"  # written at close: the run's configs, outcome and integrity
 RUN_START_RECORD = "vbench.run.start"  # written at open: the same configs, outcome "running"
 
@@ -119,9 +126,9 @@ class TopicStats:
 class BagWriter:
     """Write a rosbag2 bag from raw CDR messages; never overwrites an existing bag.
 
-    ``topics`` are registered at once (a contract topic gets its contract QoS); a recorder
-    registers each topic with :meth:`add_topic` when it first sees it, with the QoS its
-    publishers offer, as rosbag2 does.
+    ``topics`` get their schema and channel at open (a contract topic with its contract QoS:
+    see :meth:`TopicInfo.of`), as rosbag2 creates a topic's channel when it subscribes; the
+    open-time ``rosbag2`` record lists them. :meth:`add_topic` registers one later.
     """
 
     def __init__(
@@ -147,7 +154,9 @@ class BagWriter:
         self._w = new_writer(self._fh, "vbench")
         for t in topics:
             self.add_topic(TopicInfo.of(t) if isinstance(t, contract.Topic) else t)
-        self._w.add_metadata(RUN_START_RECORD, dict(self.run_info, outcome="running"))
+        start = dict(self.run_info, outcome="running")
+        self._w.add_metadata(RUN_START_RECORD, start)
+        self._w.add_metadata(ROSBAG2_RECORD, {"serialized_metadata": self._rosbag2_yaml(start)})
         self.flush()
 
     def add_topic(self, topic: TopicInfo) -> None:
@@ -182,15 +191,13 @@ class BagWriter:
         """Write the final records, finish the MCAP and write ``metadata.yaml``."""
         info = dict(self.run_info, **final_info)
         self._w.add_metadata(RUN_RECORD, info)
-        self._w.add_metadata("rosbag2", {"serialized_metadata": self._rosbag2_yaml(info)})
+        self._w.add_metadata(ROSBAG2_RECORD, {"serialized_metadata": self._rosbag2_yaml(info)})
         self._w.finish()
         self._fh.close()
         write_metadata_yaml(self.folder, self._rosbag2_dict(info))
 
     def _rosbag2_dict(self, custom: dict[str, str]) -> dict[str, Any]:
-        return rosbag2_info(
-            mcap_name(self.folder).name, self.topics.values(), self.stats, custom
-        )
+        return rosbag2_info(mcap_name(self.folder).name, self.topics.values(), self.stats, custom)
 
     def _rosbag2_yaml(self, custom: dict[str, str]) -> str:
         return yaml.safe_dump(self._rosbag2_dict(custom), sort_keys=False)

@@ -6,9 +6,12 @@ Wiring only; the bag format is :mod:`bench_nodes.bag`, the checks :mod:`bench_no
   exactly as received (``serialize_message`` is never used: it can append junk bytes);
 - as rosbag2 Jazzy records: log time = the middleware's receive timestamp, publish time = its
   source timestamp (both from the message info), sequence 0; the sample clock stays in the
-  header. Each topic's channel is created when its first message arrives, with one offered
-  QoS profile per publisher seen on it by then, as rosbag2 does when it subscribes (and
-  ``metadata.yaml`` says the same: rosbags matches the two);
+  header. Every topic's channel is created at start, when the recorder subscribes, as rosbag2
+  creates one when it subscribes (so a killed recorder's bag has ``/vbench/estop`` too, once
+  its first chunk is written). No publisher is discovered yet then, so each channel's
+  ``offered_qos_profiles`` is the topic's contract QoS (one profile, :func:`bag.qos_profiles`:
+  what every contract publisher offers), and ``metadata.yaml`` says the same (rosbags matches
+  the two);
 - the message info is taken with the message from a wait set of its own, in a worker thread
   (``vbench_recorder_rx``, a node no executor spins): rclpy 7.1's events executor crashes on
   callbacks that take the message info, and the single-threaded executor costs 2.6-4x the
@@ -44,10 +47,10 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
 from bench_nodes import cdr, contract
-from bench_nodes.bag import INFINITE, BagWriter, TopicInfo
+from bench_nodes.bag import BagWriter
 from bench_nodes.errors import VbenchError
 from bench_nodes.integrity import StampTracker, verdict
-from bench_nodes.msgdefs import starts_with_header, type_hash
+from bench_nodes.msgdefs import starts_with_header
 from bench_nodes.spinning import run_node
 
 STREAMS = (
@@ -98,11 +101,7 @@ class RecorderNode(Node):
             run_info.update({str(k): str(x) for k, x in (loaded or {}).items()})
         run_info["recorder_start_ns"] = str(time.time_ns())
         self.published_file = Path(v["published_file"]) if v["published_file"] else None
-        self.bag = BagWriter(Path(v["bag"]), (), run_info)
-        self.offered: dict[str, dict[tuple[int, ...], dict[str, object]]] = {
-            t.name: {} for t in contract.TOPICS
-        }
-        self._status_ticks = 0
+        self.bag = BagWriter(Path(v["bag"]), contract.TOPICS, run_info)
         period = 1e9 / int(v["fs_hz"])  # contract.stamp_ns: exact to 1 ns at any rate
         self.trackers = {t.name: StampTracker(period) for t in STREAMS}
         self.node_status: dict[str, dict[str, str]] = {}
@@ -134,8 +133,6 @@ class RecorderNode(Node):
             recv = info.get("received_timestamp") or time.time_ns()
             sent = info.get("source_timestamp") or recv
             with self._lock:
-                if topic not in self.bag.topics:
-                    self.bag.add_topic(self._topic_info(t))
                 self.bag.write(topic, data, recv, sent)
                 stamp = cdr.header_stamp_ns(data) if header and tracker is not None else None
                 if tracker is not None and stamp is not None:
@@ -187,19 +184,6 @@ class RecorderNode(Node):
         """Destroy the receiving node too."""
         self.rx.destroy_node()
         super().destroy_node()
-
-    def _topic_info(self, t: contract.Topic) -> TopicInfo:
-        """The topic as rosbag2 lists it, with every publisher's offered QoS seen so far."""
-        self._note_publishers(t.name)
-        return TopicInfo(t.name, t.msg_type, tuple(self.offered[t.name].values()),
-                         type_hash(t.msg_type))  # fmt: skip
-
-    def _note_publishers(self, topic: str, infos: list[Any] | None = None) -> None:
-        """Remember each publisher's offered QoS (call with the lock held)."""
-        if infos is None:
-            infos = self.get_publishers_info_by_topic(topic)
-        for info in infos:
-            self.offered[topic][tuple(info.endpoint_gid)] = offered_profile(info.qos_profile)
 
     def _note_status(self, data: bytes) -> None:
         try:
@@ -275,9 +259,6 @@ class RecorderNode(Node):
                 "topics": {k: t.as_dict() for k, t in self.trackers.items()},
                 "counts": {k: s.count for k, s in self.bag.stats.items()},
             }
-            for t in contract.TOPICS:  # topics that carried no message get a channel too
-                if t.name not in self.bag.topics:
-                    self.bag.add_topic(self._topic_info(t))
             self.bag.close({
                 "outcome": outcome,
                 "outcome_reason": reason,
@@ -287,13 +268,7 @@ class RecorderNode(Node):
         return summary
 
     def publish_status(self) -> None:
-        """Publish received counts and gaps (and, once a second, note the publishers)."""
-        self._status_ticks += 1
-        if self._status_ticks % 10 == 1:
-            seen = {t.name: self.get_publishers_info_by_topic(t.name) for t in contract.TOPICS}
-            with self._lock:  # the receiving thread reads self.offered
-                for name, infos in seen.items():
-                    self._note_publishers(name, infos)
+        """Publish received counts and gaps."""
         with self._lock:
             counts = {t: self.trackers[t].count for t in self.trackers}
             gaps = sum(t.gaps for t in self.trackers.values())
@@ -312,35 +287,6 @@ class RecorderNode(Node):
 
 def _never(_: bytes) -> None:
     """The callback of subscriptions that no executor spins (see take_loop)."""
-
-
-def _duration(d: object) -> dict[str, int]:
-    ns = int(getattr(d, "nanoseconds", 0))
-    if ns >= INFINITE["sec"] * 1_000_000_000 + INFINITE["nsec"]:
-        return dict(INFINITE)
-    sec, nsec = divmod(ns, 1_000_000_000)
-    return {"sec": sec, "nsec": nsec}
-
-
-def offered_profile(q: Any) -> dict[str, object]:
-    """A publisher's offered QoS (an rclpy QoSProfile from the graph) in rosbag2 version-9
-    form: policy names in lower case, durations as sec/nsec. The graph does not carry history
-    and depth, so they read ``unknown`` and 0, as in rosbag2's own bags."""
-
-    def name(p: object) -> str:
-        return str(getattr(p, "name", p)).lower()
-
-    return {
-        "history": name(q.history),
-        "depth": int(q.depth),
-        "reliability": name(q.reliability),
-        "durability": name(q.durability),
-        "deadline": _duration(q.deadline),
-        "lifespan": _duration(q.lifespan),
-        "liveliness": name(q.liveliness),
-        "liveliness_lease_duration": _duration(q.liveliness_lease_duration),
-        "avoid_ros_namespace_conventions": bool(q.avoid_ros_namespace_conventions),
-    }
 
 
 def main(argv: list[str] | None = None) -> int:
