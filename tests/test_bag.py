@@ -1,6 +1,7 @@
 """The bag writer's crash safety: every contract topic's channel and rosbag2's own record from
-the start, so that a writer killed mid-run leaves them in the file. Files are read back with
-``mcap``'s own readers and :func:`mcapscan.scan`."""
+the start, so that a writer killed mid-run leaves them in the file; the open chunk closed by a
+timer when no message comes. Files are read back with ``mcap``'s own readers and
+:func:`mcapscan.scan`."""
 
 from __future__ import annotations
 
@@ -21,6 +22,16 @@ from bench_nodes.mcapscan import scan
 T0 = 1_800_000_000 * 10**9
 
 
+class FakeClock:
+    """A monotonic clock (s) that moves only when told (from 0, so that steps add exactly)."""
+
+    def __init__(self) -> None:
+        self.now_s = 0.0
+
+    def __call__(self) -> float:
+        return self.now_s
+
+
 def _accel(k: int) -> bytes:
     stamp = T0 + k * 1_000_000
     return cdr.ImuCodec("sprung_mass").encode(*divmod(stamp, 10**9), [0.1 * k] * cdr.IMU_DOUBLES)
@@ -37,6 +48,43 @@ def _messages(path: Path) -> list[int]:
         for _, _, m in NonSeekingReader(fh).iter_messages(log_time_order=False):
             out.append(m.log_time)
     return out
+
+
+def test_timer_flush_closes_the_chunk_when_no_message_comes(tmp_path: Path) -> None:
+    """One message, then nothing: the open chunk stays in the writer until its message has
+    waited FLUSH_S, then ``flush_if_due`` (the recorder's timer) writes it; no empty chunk."""
+    clock = FakeClock()
+    w = BagWriter(tmp_path / "b", [contract.ACCELEROMETER], clock=clock)
+    path = mcap_name(w.folder)
+    opened = path.stat().st_size
+    w.write(contract.ACCELEROMETER.name, _accel(0), T0 + 5, T0)
+    clock.now_s = bagmod.FLUSH_S / 2
+    assert not w.flush_if_due()
+    assert path.stat().st_size == opened and not scan(path).chunks  # in the open chunk only
+    clock.now_s = bagmod.FLUSH_S
+    assert w.flush_if_due()
+    assert path.stat().st_size > opened
+    found = scan(path)
+    assert len(found.chunks) == 1 and found.chunks[0].ok and sum(found.kept().values()) == 1
+    size = path.stat().st_size
+    clock.now_s += 10 * bagmod.FLUSH_S
+    assert not w.flush_if_due() and path.stat().st_size == size  # nothing open: no chunk
+    w.close({"outcome": "completed"})
+    assert not w.flush_if_due()  # a timer that fires after the close does nothing
+
+
+def test_a_write_closes_the_chunk_once_its_oldest_message_waited_flush_s(tmp_path: Path) -> None:
+    """Messages 0.3 FLUSH_S apart: the first four stay open; the fifth, 1.2 FLUSH_S after the
+    first, closes the chunk with all five."""
+    clock = FakeClock()
+    w = BagWriter(tmp_path / "b", [contract.ACCELEROMETER], clock=clock)
+    chunks = []
+    for k in range(5):
+        w.write(contract.ACCELEROMETER.name, _accel(k), T0 + k, T0 + k)
+        chunks.append([sum(c.counts.values()) for c in scan(mcap_name(w.folder)).chunks])
+        clock.now_s += 0.3 * bagmod.FLUSH_S
+    assert chunks == [[], [], [], [], [5]]
+    w.close({"outcome": "completed"})
 
 
 def test_rosbag2_record_at_open_and_at_close(tmp_path: Path) -> None:

@@ -15,10 +15,11 @@ on ``close`` (readers take the last; Rerun 0.41 warns about the repeated key on 
 bags as on ours); a ``vbench.run.start`` record at open and a ``vbench.run`` record at close
 with the run's configs and outcome.
 
-Crash safety: zstd chunks, closed at least every ``FLUSH_S`` seconds while messages come, so
-that a SIGKILL loses the open chunk only. mcap's writer keeps schema and channel records in the
-open chunk and writes no chunk without a message, so a bag's channels reach the file with its
-first chunk. The data section carries a CRC, so that damage outside the chunks is found too
+Crash safety: zstd chunks, each closed once its oldest message has waited ``FLUSH_S`` (by the
+next write, or by :meth:`BagWriter.flush_if_due` from a timer when no message comes), so that a
+SIGKILL loses the open chunk only. mcap's writer keeps schema and channel records in the open
+chunk and writes no chunk without a message, so a bag's channels reach the file with its first
+chunk. The data section carries a CRC, so that damage outside the chunks is found too
 (:mod:`bench_nodes.mcapscan`).
 """
 
@@ -26,7 +27,7 @@ from __future__ import annotations
 
 import os
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -41,7 +42,7 @@ from bench_nodes.msgdefs import schema_text, type_hash
 ROSBAG2_VERSION = 9
 INFINITE = {"sec": 9223372036, "nsec": 854775807}
 CHUNK_BYTES = 256 * 1024
-FLUSH_S = 0.1
+FLUSH_S = 0.1  # the longest a message waits in the open chunk (s), while messages or ticks come
 ROSBAG2_RECORD = "rosbag2"  # rosbag2's own record, key "serialized_metadata": at open and close
 RUN_RECORD = "vbench.run"  # written at close: the run's configs, outcome and integrity
 RUN_START_RECORD = "vbench.run.start"  # written at open: the same configs, outcome "running"
@@ -129,6 +130,9 @@ class BagWriter:
     ``topics`` get their schema and channel at open (a contract topic with its contract QoS:
     see :meth:`TopicInfo.of`), as rosbag2 creates a topic's channel when it subscribes; the
     open-time ``rosbag2`` record lists them. :meth:`add_topic` registers one later.
+
+    Not thread-safe: a caller that writes from one thread and calls :meth:`flush_if_due` from
+    another holds one lock around every call. ``clock`` (s, monotonic) times the chunks.
     """
 
     def __init__(
@@ -136,14 +140,17 @@ class BagWriter:
         folder: Path,
         topics: Iterable[contract.Topic | TopicInfo] = (),
         run_info: dict[str, str] | None = None,
+        clock: Callable[[], float] = time.monotonic,
     ) -> None:
         self.folder = folder
         self.run_info = dict(run_info or {})
         self.topics: dict[str, TopicInfo] = {}
         self.stats: dict[str, TopicStats] = {}
+        self.closed = False
         self._ids: dict[str, int] = {}
         self._schemas: dict[str, int] = {}
-        self._last_flush = 0.0
+        self._clock = clock
+        self._open_since: float | None = None  # when the open chunk's oldest message came (s)
         if self.folder.exists():
             raise RecordingError(f"bag '{self.folder}' exists; refusing to overwrite it")
         try:
@@ -157,7 +164,7 @@ class BagWriter:
         start = dict(self.run_info, outcome="running")
         self._w.add_metadata(RUN_START_RECORD, start)
         self._w.add_metadata(ROSBAG2_RECORD, {"serialized_metadata": self._rosbag2_yaml(start)})
-        self.flush()
+        self._w.flush()
 
     def add_topic(self, topic: TopicInfo) -> None:
         """Register a topic's schema and channel (once; later calls are ignored)."""
@@ -175,17 +182,32 @@ class BagWriter:
         self.stats[topic.name] = TopicStats()
 
     def write(self, topic: str, data: bytes, log_time_ns: int, publish_time_ns: int) -> None:
-        """Append one raw CDR message on a registered topic."""
+        """Append one raw CDR message on a registered topic; close the open chunk once its
+        oldest message has waited ``FLUSH_S`` (s)."""
         self._w.add_message(self._ids[topic], log_time_ns, data, publish_time_ns, 0)
         self.stats[topic].add(log_time_ns)
-        now = time.monotonic()
-        if now - self._last_flush > FLUSH_S:
+        now = self._clock()
+        if self._open_since is None:
+            self._open_since = now
+        elif now - self._open_since >= FLUSH_S:
             self.flush()
 
+    def flush_if_due(self) -> bool:
+        """Close the open chunk if its oldest message has waited ``FLUSH_S`` (s) or more: for
+        a timer, so that the last messages before a silence reach the file too. Returns
+        whether it flushed (never after :meth:`close`, never an empty chunk)."""
+        if self.closed or self._open_since is None:
+            return False
+        if self._clock() - self._open_since < FLUSH_S:
+            return False
+        self.flush()
+        return True
+
     def flush(self) -> None:
-        """Close the open chunk and hand everything to the OS."""
+        """Close the open chunk and hand everything to the OS (no fsync: a SIGKILL loses
+        nothing the OS holds)."""
         self._w.flush()
-        self._last_flush = time.monotonic()
+        self._open_since = None
 
     def close(self, final_info: dict[str, str]) -> None:
         """Write the final records, finish the MCAP and write ``metadata.yaml``."""
@@ -194,6 +216,7 @@ class BagWriter:
         self._w.add_metadata(ROSBAG2_RECORD, {"serialized_metadata": self._rosbag2_yaml(info)})
         self._w.finish()
         self._fh.close()
+        self.closed = True
         write_metadata_yaml(self.folder, self._rosbag2_dict(info))
 
     def _rosbag2_dict(self, custom: dict[str, str]) -> dict[str, Any]:

@@ -12,6 +12,9 @@ Wiring only; the bag format is :mod:`bench_nodes.bag`, the checks :mod:`bench_no
   ``offered_qos_profiles`` is the topic's contract QoS (one profile, :func:`bag.qos_profiles`:
   what every contract publisher offers), and ``metadata.yaml`` says the same (rosbags matches
   the two);
+- a timer closes the bag's open chunk every ``FLUSH_TICK_S`` once its oldest message has
+  waited ``bag.FLUSH_S``, when no message comes to do it; it and the take loop (another
+  thread) reach the bag only under ``_lock``;
 - the message info is taken with the message from a wait set of its own, in a worker thread
   (``vbench_recorder_rx``, a node no executor spins): rclpy 7.1's events executor crashes on
   callbacks that take the message info, and the single-threaded executor costs 2.6-4x the
@@ -47,7 +50,7 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
 from bench_nodes import cdr, contract
-from bench_nodes.bag import BagWriter
+from bench_nodes.bag import FLUSH_S, BagWriter
 from bench_nodes.errors import VbenchError
 from bench_nodes.integrity import StampTracker, verdict
 from bench_nodes.msgdefs import starts_with_header
@@ -67,6 +70,7 @@ ROAD_NODE, BENCH_NODE, SUPERVISOR = (
 DRAIN_MAX = 1000  # messages taken from one queue before the others get their turn
 FINAL_DRAIN_S = 5.0  # the longest the recorder keeps emptying its queues after the stop
 TAKE_BATCH_S = 0.002  # pause between passes over the queues (s): they fill meanwhile
+FLUSH_TICK_S = FLUSH_S / 4  # the flush timer's period (s): a chunk waits at most FLUSH_S + this
 PUBLISHED_BY = {
     contract.ACTUATOR_SETPOINT.name: (ROAD_NODE, "sent"),
     contract.ACTUATOR_FEEDBACK.name: (BENCH_NODE, "samples"),
@@ -121,6 +125,7 @@ class RecorderNode(Node):
             contract.qos_profile(contract.STATUS_QOS),
         )  # fmt: skip
         self.create_timer(1.0 / contract.STATUS_RECORDER.rate_hz, self.publish_status)
+        self.create_timer(FLUSH_TICK_S, self.flush_bag)
         self.get_logger().info(f"recording {len(contract.TOPICS)} topics to {self.bag.folder}")
 
     def _recorder_for(self, topic: str):
@@ -184,6 +189,11 @@ class RecorderNode(Node):
         """Destroy the receiving node too."""
         self.rx.destroy_node()
         super().destroy_node()
+
+    def flush_bag(self) -> None:
+        """Close the bag's open chunk when it is due (the timer: no message may be coming)."""
+        with self._lock:
+            self.bag.flush_if_due()
 
     def _note_status(self, data: bytes) -> None:
         try:
