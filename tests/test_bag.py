@@ -1,17 +1,19 @@
 """The bag writer's crash safety: every contract topic's channel and rosbag2's own record from
 the start, so that a writer killed mid-run leaves them in the file; the open chunk closed by a
-timer when no message comes. Files are read back with ``mcap``'s own readers and
-:func:`mcapscan.scan`."""
+timer when no message comes; the MCAP and ``metadata.yaml`` fsynced at close, the folder after
+the rename. Files are read back with ``mcap``'s own readers and :func:`mcapscan.scan`."""
 
 from __future__ import annotations
 
 import contextlib
+import os
 import signal
 import subprocess
 import sys
 import textwrap
 from pathlib import Path
 
+import pytest
 import yaml
 
 from bench_nodes import bag as bagmod
@@ -85,6 +87,28 @@ def test_a_write_closes_the_chunk_once_its_oldest_message_waited_flush_s(tmp_pat
         clock.now_s += 0.3 * bagmod.FLUSH_S
     assert chunks == [[], [], [], [], [5]]
     w.close({"outcome": "completed"})
+
+
+def test_close_fsyncs_the_mcap_then_metadata_yaml_then_the_folders(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The MCAP is on disk before ``metadata.yaml`` names it; ``metadata.yaml`` before its
+    rename; the rename (the folder) and the bag folder's own entry (its parent) after."""
+    synced: list[str] = []
+    real = os.fsync
+
+    def fsync(fd: int) -> None:
+        synced.append(os.readlink(f"/proc/self/fd/{fd}"))
+        real(fd)
+
+    w = BagWriter(tmp_path / "b", contract.TOPICS)
+    w.write(contract.ACCELEROMETER.name, _accel(0), T0 + 5, T0)
+    monkeypatch.setattr(os, "fsync", fsync)
+    w.close({"outcome": "completed"})
+    folder = os.path.realpath(w.folder)
+    assert synced == [f"{folder}/{mcap_name(w.folder).name}", f"{folder}/metadata.yaml.part",
+                      folder, os.path.realpath(tmp_path)]  # fmt: skip
+    assert not (w.folder / "metadata.yaml.part").exists()
 
 
 def test_rosbag2_record_at_open_and_at_close(tmp_path: Path) -> None:

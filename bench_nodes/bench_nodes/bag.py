@@ -17,14 +17,16 @@ with the run's configs and outcome.
 
 Crash safety: zstd chunks, each closed once its oldest message has waited ``FLUSH_S`` (by the
 next write, or by :meth:`BagWriter.flush_if_due` from a timer when no message comes), so that a
-SIGKILL loses the open chunk only. mcap's writer keeps schema and channel records in the open
-chunk and writes no chunk without a message, so a bag's channels reach the file with its first
-chunk. The data section carries a CRC, so that damage outside the chunks is found too
-(:mod:`bench_nodes.mcapscan`).
+SIGKILL loses the open chunk only; at close the MCAP and ``metadata.yaml`` are fsynced, and the
+folder after ``metadata.yaml`` is renamed into place. mcap's writer keeps schema and channel
+records in the open chunk and writes no chunk without a message, so a bag's channels reach the
+file with its first chunk. The data section carries a CRC, so that damage outside the chunks is
+found too (:mod:`bench_nodes.mcapscan`).
 """
 
 from __future__ import annotations
 
+import errno
 import os
 import time
 from collections.abc import Callable, Iterable
@@ -210,14 +212,18 @@ class BagWriter:
         self._open_since = None
 
     def close(self, final_info: dict[str, str]) -> None:
-        """Write the final records, finish the MCAP and write ``metadata.yaml``."""
+        """Write the final records, finish the MCAP and fsync it, then write ``metadata.yaml``
+        (fsynced, renamed into place, the folder fsynced)."""
         info = dict(self.run_info, **final_info)
         self._w.add_metadata(RUN_RECORD, info)
         self._w.add_metadata(ROSBAG2_RECORD, {"serialized_metadata": self._rosbag2_yaml(info)})
         self._w.finish()
+        self._fh.flush()
+        os.fsync(self._fh.fileno())
         self._fh.close()
         self.closed = True
         write_metadata_yaml(self.folder, self._rosbag2_dict(info))
+        fsync_dir(self.folder.parent)  # the bag folder's own entry, made at open
 
     def _rosbag2_dict(self, custom: dict[str, str]) -> dict[str, Any]:
         return rosbag2_info(mcap_name(self.folder).name, self.topics.values(), self.stats, custom)
@@ -291,10 +297,28 @@ def rosbag2_info(
 
 
 def write_metadata_yaml(folder: Path, info: dict[str, Any]) -> None:
-    """Write ``metadata.yaml`` atomically."""
+    """Write ``metadata.yaml`` atomically and durably: a ``.part`` file, fsynced, renamed over
+    it, then the folder fsynced (the rename itself)."""
     tmp = folder / "metadata.yaml.part"
-    tmp.write_text(yaml.safe_dump({"rosbag2_bagfile_information": info}, sort_keys=False))
+    with open(tmp, "w") as fh:
+        fh.write(yaml.safe_dump({"rosbag2_bagfile_information": info}, sort_keys=False))
+        fh.flush()
+        os.fsync(fh.fileno())
     os.replace(tmp, folder / "metadata.yaml")
+    fsync_dir(folder)
+
+
+def fsync_dir(folder: Path) -> None:
+    """fsync a directory, so that the names created or renamed in it survive a power loss;
+    a filesystem that cannot sync a directory (EINVAL) is left as it is."""
+    fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY)
+    try:
+        os.fsync(fd)
+    except OSError as exc:
+        if exc.errno != errno.EINVAL:
+            raise
+    finally:
+        os.close(fd)
 
 
 def bag_files(folder: Path) -> list[Path]:
