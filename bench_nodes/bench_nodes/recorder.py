@@ -19,8 +19,8 @@ Wiring only; the bag format is :mod:`bench_nodes.bag`, the checks :mod:`bench_no
   (``vbench_recorder_rx``, a node no executor spins): rclpy 7.1's events executor crashes on
   callbacks that take the message info, and the single-threaded executor costs 2.6-4x the
   CPU per message, while one wait set that empties every ready queue costs about what the
-  events executor does (``tests/bench/bench_recorder.py``). The status timer stays on the
-  events executor;
+  events executor does (``tests/bench/bench_recorder.py``). The status and flush timers stay
+  on the events executor;
 - published counts come from the publishers' own status (road node ``sent``, bench ``samples``);
   a free-running bench (the real one, or its stand-in: ``published_file`` says
   ``"free_running": true``) was publishing before the run and goes on after it, so its count
