@@ -2,25 +2,34 @@
 and ``<name>_0.mcap`` (profile ``ros2``), as rosbag2 Jazzy's MCAP storage writes them. No rclpy.
 
 The MCAP holds one ``ros2msg`` schema per type (:func:`bench_nodes.msgdefs.schema_text`, byte
-for byte rosbag2's), one ``cdr`` channel per topic, registered when the topic is first seen
-(rosbag2's MCAP storage keys its channels by topic name, whatever the publishers; ``rerun mcap
-check`` checks by topic name too, which is why each node has a status topic of its own),
-with ``offered_qos_profiles`` (one profile per real publisher) and ``topic_type_hash``
-metadata; messages with log time = the middleware's receive time, publish time = its source
-(send) time and sequence 0 (rosbag2 Jazzy fills in no sequence); a ``rosbag2`` metadata record
-(``serialized_metadata``) at close only: rosbag2 also writes one at open, under the same name
-and key, which Rerun's converter warns about, and a crashed bag gets its record from
-``vbench bag recover``; a ``vbench.run.start`` record at open and a ``vbench.run`` record at
-close with the run's configs and outcome. zstd chunks are closed at least every ``flush_s``
-seconds, so that a crash loses no more than that; the data section carries a CRC, so that
-damage outside the chunks is found too (:mod:`bench_nodes.mcapscan`).
+for byte rosbag2's), one ``cdr`` channel per topic, keyed by topic name whatever the
+publishers, as rosbag2's MCAP storage does (``rerun mcap check`` checks by topic name too, which
+is why each node has a status topic of its own), with ``offered_qos_profiles`` and
+``topic_type_hash`` metadata; ``metadata.yaml`` lists each topic with the same profiles
+(rosbags matches the two). Messages have log time = the middleware's receive time, publish
+time = its source (send) time and sequence 0 (rosbag2 Jazzy fills in no sequence).
+
+Records: a ``rosbag2`` record (key ``serialized_metadata``, the ``metadata.yaml`` mapping) at
+open and again at close, as rosbag2 Jazzy's ``SequentialWriter`` writes one on ``open`` and
+on ``close`` (readers take the last; Rerun 0.41 warns about the repeated key on rosbag2's own
+bags as on ours); a ``vbench.run.start`` record at open and a ``vbench.run`` record at close
+with the run's configs and outcome.
+
+Crash safety: zstd chunks, each closed once its oldest message has waited ``FLUSH_S`` (by the
+next write, or by :meth:`BagWriter.flush_if_due` from a timer when no message comes), so that a
+SIGKILL loses the open chunk only; at close the MCAP and ``metadata.yaml`` are fsynced, and the
+folder after ``metadata.yaml`` is renamed into place. mcap's writer keeps schema and channel
+records in the open chunk and writes no chunk without a message, so a bag's channels reach the
+file with its first chunk. The data section carries a CRC, so that damage outside the chunks is
+found too (:mod:`bench_nodes.mcapscan`).
 """
 
 from __future__ import annotations
 
+import errno
 import os
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -35,7 +44,8 @@ from bench_nodes.msgdefs import schema_text, type_hash
 ROSBAG2_VERSION = 9
 INFINITE = {"sec": 9223372036, "nsec": 854775807}
 CHUNK_BYTES = 256 * 1024
-FLUSH_S = 0.1
+FLUSH_S = 0.1  # the longest a message waits in the open chunk (s), while messages or ticks come
+ROSBAG2_RECORD = "rosbag2"  # rosbag2's own record, key "serialized_metadata": at open and close
 RUN_RECORD = "vbench.run"  # written at close: the run's configs, outcome and integrity
 RUN_START_RECORD = "vbench.run.start"  # written at open: the same configs, outcome "running"
 
@@ -119,9 +129,12 @@ class TopicStats:
 class BagWriter:
     """Write a rosbag2 bag from raw CDR messages; never overwrites an existing bag.
 
-    ``topics`` are registered at once (a contract topic gets its contract QoS); a recorder
-    registers each topic with :meth:`add_topic` when it first sees it, with the QoS its
-    publishers offer, as rosbag2 does.
+    ``topics`` get their schema and channel at open (a contract topic with its contract QoS:
+    see :meth:`TopicInfo.of`), as rosbag2 creates a topic's channel when it subscribes; the
+    open-time ``rosbag2`` record lists them. :meth:`add_topic` registers one later.
+
+    Not thread-safe: a caller that writes from one thread and calls :meth:`flush_if_due` from
+    another holds one lock around every call. ``clock`` (s, monotonic) times the chunks.
     """
 
     def __init__(
@@ -129,14 +142,17 @@ class BagWriter:
         folder: Path,
         topics: Iterable[contract.Topic | TopicInfo] = (),
         run_info: dict[str, str] | None = None,
+        clock: Callable[[], float] = time.monotonic,
     ) -> None:
         self.folder = folder
         self.run_info = dict(run_info or {})
         self.topics: dict[str, TopicInfo] = {}
         self.stats: dict[str, TopicStats] = {}
+        self.closed = False
         self._ids: dict[str, int] = {}
         self._schemas: dict[str, int] = {}
-        self._last_flush = 0.0
+        self._clock = clock
+        self._open_since: float | None = None  # when the open chunk's oldest message came (s)
         if self.folder.exists():
             raise RecordingError(f"bag '{self.folder}' exists; refusing to overwrite it")
         try:
@@ -147,8 +163,10 @@ class BagWriter:
         self._w = new_writer(self._fh, "vbench")
         for t in topics:
             self.add_topic(TopicInfo.of(t) if isinstance(t, contract.Topic) else t)
-        self._w.add_metadata(RUN_START_RECORD, dict(self.run_info, outcome="running"))
-        self.flush()
+        start = dict(self.run_info, outcome="running")
+        self._w.add_metadata(RUN_START_RECORD, start)
+        self._w.add_metadata(ROSBAG2_RECORD, {"serialized_metadata": self._rosbag2_yaml(start)})
+        self._w.flush()
 
     def add_topic(self, topic: TopicInfo) -> None:
         """Register a topic's schema and channel (once; later calls are ignored)."""
@@ -166,31 +184,49 @@ class BagWriter:
         self.stats[topic.name] = TopicStats()
 
     def write(self, topic: str, data: bytes, log_time_ns: int, publish_time_ns: int) -> None:
-        """Append one raw CDR message on a registered topic."""
+        """Append one raw CDR message on a registered topic; close the open chunk once its
+        oldest message has waited ``FLUSH_S`` (s)."""
         self._w.add_message(self._ids[topic], log_time_ns, data, publish_time_ns, 0)
         self.stats[topic].add(log_time_ns)
-        now = time.monotonic()
-        if now - self._last_flush > FLUSH_S:
+        now = self._clock()
+        if self._open_since is None:
+            self._open_since = now
+        elif now - self._open_since >= FLUSH_S:
             self.flush()
 
+    def flush_if_due(self) -> bool:
+        """Close the open chunk if its oldest message has waited ``FLUSH_S`` (s) or more: for
+        a timer, so that the last messages before a silence reach the file too. Returns
+        whether it flushed (never after :meth:`close`, never an empty chunk)."""
+        if self.closed or self._open_since is None:
+            return False
+        if self._clock() - self._open_since < FLUSH_S:
+            return False
+        self.flush()
+        return True
+
     def flush(self) -> None:
-        """Close the open chunk and hand everything to the OS."""
+        """Close the open chunk and hand everything to the OS (no fsync: a SIGKILL loses
+        nothing the OS holds)."""
         self._w.flush()
-        self._last_flush = time.monotonic()
+        self._open_since = None
 
     def close(self, final_info: dict[str, str]) -> None:
-        """Write the final records, finish the MCAP and write ``metadata.yaml``."""
+        """Write the final records, finish the MCAP and fsync it, then write ``metadata.yaml``
+        (fsynced, renamed into place, the folder fsynced)."""
         info = dict(self.run_info, **final_info)
         self._w.add_metadata(RUN_RECORD, info)
-        self._w.add_metadata("rosbag2", {"serialized_metadata": self._rosbag2_yaml(info)})
+        self._w.add_metadata(ROSBAG2_RECORD, {"serialized_metadata": self._rosbag2_yaml(info)})
         self._w.finish()
+        self._fh.flush()
+        os.fsync(self._fh.fileno())
         self._fh.close()
+        self.closed = True
         write_metadata_yaml(self.folder, self._rosbag2_dict(info))
+        fsync_dir(self.folder.parent)  # the bag folder's own entry, made at open
 
     def _rosbag2_dict(self, custom: dict[str, str]) -> dict[str, Any]:
-        return rosbag2_info(
-            mcap_name(self.folder).name, self.topics.values(), self.stats, custom
-        )
+        return rosbag2_info(mcap_name(self.folder).name, self.topics.values(), self.stats, custom)
 
     def _rosbag2_yaml(self, custom: dict[str, str]) -> str:
         return yaml.safe_dump(self._rosbag2_dict(custom), sort_keys=False)
@@ -261,10 +297,28 @@ def rosbag2_info(
 
 
 def write_metadata_yaml(folder: Path, info: dict[str, Any]) -> None:
-    """Write ``metadata.yaml`` atomically."""
+    """Write ``metadata.yaml`` atomically and durably: a ``.part`` file, fsynced, renamed over
+    it, then the folder fsynced (the rename itself)."""
     tmp = folder / "metadata.yaml.part"
-    tmp.write_text(yaml.safe_dump({"rosbag2_bagfile_information": info}, sort_keys=False))
+    with open(tmp, "w") as fh:
+        fh.write(yaml.safe_dump({"rosbag2_bagfile_information": info}, sort_keys=False))
+        fh.flush()
+        os.fsync(fh.fileno())
     os.replace(tmp, folder / "metadata.yaml")
+    fsync_dir(folder)
+
+
+def fsync_dir(folder: Path) -> None:
+    """fsync a directory, so that the names created or renamed in it survive a power loss;
+    a filesystem that cannot sync a directory (EINVAL) is left as it is."""
+    fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY)
+    try:
+        os.fsync(fd)
+    except OSError as exc:
+        if exc.errno != errno.EINVAL:
+            raise
+    finally:
+        os.close(fd)
 
 
 def bag_files(folder: Path) -> list[Path]:
