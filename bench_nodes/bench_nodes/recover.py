@@ -56,12 +56,14 @@ from mcap.data_stream import ReadDataStream
 from mcap.records import Message
 
 from bench_nodes.bag import (
+    ROSBAG2_RECORD,
     RUN_RECORD,
     RUN_START_RECORD,
     RecordingError,
     TopicInfo,
     TopicStats,
     channel_metadata,
+    fsync_dir,
     new_writer,
     rosbag2_info,
     write_metadata_yaml,
@@ -343,7 +345,7 @@ def _run_constants(found: Scan, where: BagFiles) -> tuple[dict[str, str], str, s
     proof = found.data_crc_ok()
     if proof is not False:
         return best, "proven" if proof else "unverifiable", set()
-    unverified = {RUN_RECORD, RUN_START_RECORD, "rosbag2"}
+    unverified = {RUN_RECORD, RUN_START_RECORD, ROSBAG2_RECORD}
     if run is not None and start is not None:
         differ = sorted(k for k in start if k not in OUTCOME_KEYS and run.get(k) != start[k])
         if differ and run_at is not None and _prove_repair(found, run_at, run, start, differ):
@@ -368,7 +370,7 @@ def _run_constants(found: Scan, where: BagFiles) -> tuple[dict[str, str], str, s
 def _custom_data(found: Scan, run: dict[str, str]) -> dict[str, str]:
     """Custom data for a rebuilt ``metadata.yaml``: the file's ``rosbag2`` record's, else the
     run record's."""
-    for _, rec in reversed(_records(found, "rosbag2")):
+    for _, rec in reversed(_records(found, ROSBAG2_RECORD)):
         with contextlib.suppress(yaml.YAMLError, KeyError, TypeError, AttributeError):
             info = yaml.safe_load(rec["serialized_metadata"])
             cd = info.get("custom_data") or {}
@@ -448,7 +450,7 @@ def _write(c: FileCheck, fh: Any, stats: dict[str, TopicStats], info: dict[str, 
         meta = dict(ch.metadata) or channel_metadata(t)
         cid[ch_id] = w.register_channel(ch.topic, ch.message_encoding, sid[ch.schema_id], meta)
     for rec in found.metadata:
-        if rec.name == "rosbag2" and info is not None:
+        if rec.name == ROSBAG2_RECORD and info is not None:
             continue  # rewritten below with the recovered counts
         name = RECORDED_RUN_RECORD if rec.name == RUN_RECORD and info is not None else rec.name
         if rec.name in unverified:
@@ -476,7 +478,7 @@ def _write(c: FileCheck, fh: Any, stats: dict[str, TopicStats], info: dict[str, 
                 stats[topics[m.channel_id].name].add(m.log_time)
     if info is not None:
         w.add_metadata(RUN_RECORD, info)
-        w.add_metadata("rosbag2", {"serialized_metadata": yaml.safe_dump(
+        w.add_metadata(ROSBAG2_RECORD, {"serialized_metadata": yaml.safe_dump(
             rosbag2_info(c.path.name, topics.values(), stats, info), sort_keys=False)})  # fmt: skip
     w.finish()
 
@@ -514,7 +516,7 @@ def _write_yaml(folder: Path, files: list[tuple[Path, dict[int, TopicInfo],
     if meta.exists() and not backup.exists():
         os.link(meta, backup)
     write_metadata_yaml(folder, info)
-    _fsync_dir(folder)
+    fsync_dir(folder)
 
 
 def _restore_metadata_yaml(path: Path) -> None:
@@ -522,16 +524,7 @@ def _restore_metadata_yaml(path: Path) -> None:
     from mcap.reader import make_reader
 
     with open(path, "rb") as fh:
-        recs = [m for m in make_reader(fh).iter_metadata() if m.name == "rosbag2"]
+        recs = [m for m in make_reader(fh).iter_metadata() if m.name == ROSBAG2_RECORD]
     if recs:
         info = yaml.safe_load(recs[-1].metadata["serialized_metadata"])
         write_metadata_yaml(path.parent, info)
-
-
-def _fsync_dir(folder: Path) -> None:
-    with contextlib.suppress(OSError):
-        fd = os.open(folder, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
