@@ -29,7 +29,7 @@ demo: $(STAMP)
 	$(VENV)/bin/vbench road check --class D --speed-kmh 26 --duration-s 200 --seed 1 \
 	    --highpass-hz 0.2 --plot $(DEMO_OUT)/road_check_D_26kmh.png
 	$(PY) -m analysis.suspension_curves $(DEMO_OUT)/suspension_curves.png
-	$(PY) -m sim_nodes.model  # compile the bench kernel into numba's cache once
+	$(PY) -m vbench_physics.model  # compile the bench kernel into numba's cache once
 	$(VENV)/bin/vbench campaign $(DEMO_CAMPAIGN) --out $(DEMO_BAGS)
 	$(VENV)/bin/vbench compare $(DEMO_BAGS)/$(DEMO_NAME) --report $(DEMO_OUT)/report \
 	    | tee $(DEMO_OUT)/table9.txt
@@ -50,20 +50,22 @@ demo: $(STAMP)
 # recorded beside the old one and swapped in only when it completed.
 reference-bags: $(STAMP)
 	rm -rf bags/.reference-new
-	$(PY) -m sim_nodes.model  # compile the bench kernel into numba's cache once
+	$(PY) -m vbench_physics.model  # compile the bench kernel into numba's cache once
 	ROS_AUTOMATIC_DISCOVERY_RANGE=$${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST} \
 	    $(VENV)/bin/vbench campaign ros_ws/campaigns/reference.yaml --out bags/.reference-new
 	rm -rf bags/reference
 	mv bags/.reference-new/reference bags/reference
 	rmdir bags/.reference-new
 
-test: $(STAMP)
+lint: $(STAMP)
 	$(VENV)/bin/ruff check .
+	$(VENV)/bin/lint-imports
+
+test: lint
 	$(PY) -m pytest
 
 # for iteration: everything but the tests marked slow (CI runs `make test`, all of them)
-test-fast: $(STAMP)
-	$(VENV)/bin/ruff check .
+test-fast: lint
 	$(PY) -m pytest -m "not slow"
 
 bench: $(STAMP)

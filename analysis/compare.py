@@ -1,7 +1,7 @@
 """Compare recorded runs in the shape of the paper's Table 9 (pure numpy/scipy; no ROS).
 
 Each bag is reduced to a :class:`RunSummary`: the indicators over the analysis window of
-:mod:`bench_nodes.indicators` (the stationary run after a 5 s settle; ramps excluded; means
+:mod:`vbench_core.indicators` (the stationary run after a 5 s settle; ramps excluded; means
 removed), from the sensor readings only:
 
 - RMS sprung acceleration, and its ISO 2631-1 Wk-weighted RMS (filtered from the start of the
@@ -29,24 +29,15 @@ from typing import Any
 
 import numpy as np
 
-from analysis.bagread import Bag, BagReadError, load, recovery_note, require_constants
+from analysis.recorded import RecordedRun, column, from_bag, require_window
 from analysis.spectra import psd, transmissibility
 from analysis.weighting import wk_weighted
-from bench_nodes import contract, iso8608
-from bench_nodes.errors import VbenchError
-from bench_nodes.indicators import (
-    RecordedRun,
-    column,
-    crest_factor,
-    from_bag,
-    peak,
-    require_window,
-    rms,
-    saturation_share,
-    tyre_load_from_rod,
-)
-from bench_nodes.iso8608 import IsoFit
-from bench_nodes.samplegrid import Findings
+from vbench_bag.reader import Bag, BagReadError, load, recovery_note, require_constants
+from vbench_core import contract, iso8608
+from vbench_core.errors import VbenchError
+from vbench_core.indicators import crest_factor, peak, rms, saturation_share, tyre_load_from_rod
+from vbench_core.iso8608 import IsoFit
+from vbench_core.samplegrid import Findings
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ Simcenter TWR), with the inverse of :func:`analysis.frf.inverse`:
   the error grows (the drive then kept is the best one played).
 
 Signals are treated as one period (the FFT of the whole record), as the bench plays a drive
-(:mod:`bench_nodes.drive`); the velocity of every drive is its exact spectral derivative.
+(:mod:`vbench_core.drive`); the velocity of every drive is its exact spectral derivative.
 The FRF is not updated from the iterations: the gain and the coherence weighting carry the
 mismatch of a nonlinear bench, as RPC does with a fixed FRF.
 """
@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from analysis.frf import Frf, inverse
-from bench_nodes.errors import ConfigError
+from vbench_core.errors import ConfigError
 
 
 def rel_rms_error(target: np.ndarray, response: np.ndarray) -> float:

@@ -26,8 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from analysis.spectra import cross_spectra, h1_coherence
-from bench_nodes.errors import ConfigError
-from bench_nodes.indicators import tyre_load_from_rod
+from vbench_core.errors import ConfigError
+from vbench_core.indicators import tyre_load_from_rod
 
 CHANNELS: dict[str, tuple[str, str]] = {
     "accel": ("a_s_mps2", "m/s^2"),
@@ -233,9 +233,9 @@ def record_from_bag(path: str | Path, channel: str, whole: bool = True) -> tuple
     Raises:
         BagReadError: for a bag that cannot be read, or samples missing.
     """
-    from analysis.bagread import BagReadError, load
-    from bench_nodes.indicators import from_bag
-    from bench_nodes.samplegrid import describe
+    from analysis.recorded import from_bag
+    from vbench_bag.reader import BagReadError, load
+    from vbench_core.samplegrid import describe
 
     bag = load(path)
     rec = from_bag(bag, settle_s=0.0)

@@ -20,13 +20,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bench_nodes.indicators import analysis_window, from_states
-from bench_nodes.playback import played, ramp_samples
-from bench_nodes.road import generate, make_spec
-from sim_nodes import hydropneumatic, kernel
-from sim_nodes.model import simulate
-from sim_nodes.suspension import SuspensionConfig, load_suspension
-from sim_nodes.vehicle import load_actuator, load_vehicle
+from vbench_core.indicators import analysis_window, from_states
+from vbench_core.playback import played, ramp_samples
+from vbench_core.road import generate, make_spec
+from vbench_physics import hydropneumatic, kernel
+from vbench_physics.model import simulate
+from vbench_physics.suspension import SuspensionConfig, load_suspension
+from vbench_physics.vehicle import load_actuator, load_vehicle
 
 SUSPENSIONS = ("air_spring", "hp_original", "hp_optimised", "hp_vbench_nsga2")
 TABLE8 = {"hp_original": (0.78, 0.0194, 6077.85), "hp_optimised": (0.57, 0.0178, 5963.17)}

@@ -127,7 +127,7 @@ def bars(c: Comparison, out: Path) -> Path:
 
 def write_report(c: Comparison, out: Path) -> Path:
     """Write ``report.md`` and its figures into ``out`` (created; existing files refused)."""
-    from bench_nodes.errors import VbenchError
+    from vbench_core.errors import VbenchError
 
     out.mkdir(parents=True, exist_ok=True)
     md = out / "report.md"

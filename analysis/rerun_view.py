@@ -21,7 +21,7 @@ reduced to ``[A-Za-z0-9_.-]``.
 Each time-series entity also holds a static SeriesLines (the run's name and colour, the same
 colour in every view). Means are removed over the analysis window, so the RMS of a plotted
 series over that window is its indicator in ``/comparison``. The tyre load is
-``bench_nodes.indicators.tyre_load_from_rod`` with k_t and c_t from the run's metadata.
+``vbench_core.indicators.tyre_load_from_rod`` with k_t and c_t from the run's metadata.
 
 Blueprint (sent with the recording): one TimeSeriesView per time-series quantity, the runs
 overlaid; a BarChartView per spectrum; tabs with the comparison and each run's info page.
@@ -38,7 +38,7 @@ views. They are static BarCharts whose abscissa is the frequency (Hz), one bar p
 (bar width = bin spacing), from 2 Δf (outside the Hann main lobe around 0 Hz) to
 ``SPECTRUM_MAX_HZ``.
 
-Spectra and the transmissibility are taken over the analysis window of ``bench_nodes.indicators``
+Spectra and the transmissibility are taken over the analysis window of ``vbench_core.indicators``
 (the stationary run after the settle time), on full-rate data: Welch, Hann window, 50 % overlap,
 segments of ``SEGMENT_SAMPLES`` or the largest power of two that is at most half the window.
 The transmissibility is the H1 estimate ``S_xa / S_xx`` from the road acceleration x (the second
@@ -53,7 +53,6 @@ keeps each series at or under ``LIVE_MAX_POINTS`` points.
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import math
 import os
@@ -67,15 +66,15 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from analysis.bagread import Bag
-from bench_nodes import contract
-from bench_nodes.errors import VbenchError
-from bench_nodes.indicators import RunMetrics, Window
-from bench_nodes.samplegrid import Findings, describe
+from vbench_bag.reader import Bag
+from vbench_core import contract
+from vbench_core.errors import VbenchError
+from vbench_core.indicators import RunMetrics, Window
+from vbench_core.samplegrid import Findings, describe
 
 if TYPE_CHECKING:
     import rerun as rr
@@ -232,7 +231,8 @@ def prepare(bag: Bag, name: str) -> RunView:
     Raises:
         BagReadError: the bag lacks run metadata or samples in its analysis window.
     """
-    from bench_nodes.indicators import column, from_bag, require_window, tyre_load_from_rod
+    from analysis.recorded import column, from_bag, require_window
+    from vbench_core.indicators import tyre_load_from_rod
 
     rec = from_bag(bag)
     fs, t0, win = rec.fs_hz, rec.clock.t0_ns, rec.window
@@ -508,7 +508,7 @@ def view(
         BagReadError: a bag is missing, corrupt or lacks run metadata.
         ViewerError: no viewer can be started, or ``save`` cannot be written.
     """
-    from analysis.bagread import load, recovery_note
+    from vbench_bag.reader import load, recovery_note
 
     loaded = [load(p) for p in bags]
     for b in loaded:
@@ -542,41 +542,3 @@ def view(
     if save is not None:
         rec.disconnect()  # closes the file sink: writes the footer
     return runs
-
-
-def register(sub: Any) -> None:
-    """Add the ``view`` command."""
-    p = sub.add_parser("view", help="show recorded runs overlaid in the Rerun viewer")
-    p.add_argument("bags", nargs="+", type=Path, metavar="BAG", help="bag folders or .mcap files")
-    p.add_argument("--save", type=Path, metavar="FILE.rrd", help="write a .rrd instead of viewing")
-    p.add_argument("--force", action="store_true", help="overwrite an existing --save file")
-    p.add_argument(
-        "--decimate",
-        type=_positive_int,
-        metavar="N",
-        help=f"keep every Nth sample of the time series (default 1 with --save; live: the "
-        f"smallest N that keeps {LIVE_MAX_POINTS} points per series)",
-    )
-    p.add_argument(
-        "--name-by", choices=NAME_BY, default="suspension", help="run name (default suspension)"
-    )
-    p.set_defaults(func=cmd_view)
-
-
-def _positive_int(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {n}")
-    return n
-
-
-def cmd_view(args: argparse.Namespace) -> int:
-    """``vbench view``."""
-    runs = view(args.bags, args.save, args.decimate, args.name_by, args.force)
-    names = ", ".join(r.name for r in runs)
-    where = f"wrote '{args.save}'" if args.save is not None else "sent to the Rerun viewer"
-    print(f"{where}: {len(runs)} run(s): {names}")
-    return 0

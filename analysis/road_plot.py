@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from bench_nodes import iso8608
-from bench_nodes.road import RoadProfile, fit_segment_s
+from vbench_core import iso8608
+from vbench_core.road import RoadProfile, fit_segment_s
 
 
 def plot_road_psd(profile: RoadProfile, out: Path) -> Path:

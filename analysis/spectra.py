@@ -3,7 +3,7 @@
 All estimates are one-sided Welch averages: Hann window, 50 % overlap, segments of ``seg_s``
 seconds, mean removed from the record and from each segment.
 
-The ISO 8608 fit and the Welch PSD it rests on live in :mod:`bench_nodes.iso8608`
+The ISO 8608 fit and the Welch PSD it rests on live in :mod:`vbench_core.iso8608`
 (one home for the standard); :func:`psd` and :class:`IsoFit` are re-exported here.
 """
 
@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import csd, welch
 
-from bench_nodes.iso8608 import IsoFit, psd, segment_samples, signal_1d
+from vbench_core.iso8608 import IsoFit, psd, segment_samples, signal_1d
 
 __all__ = ["IsoFit", "cross_spectra", "h1_coherence", "psd", "transmissibility"]
 

@@ -1,7 +1,7 @@
 """Force-deflection and force-velocity curves of the suspension models (cf. Figs. 6, 8, 9).
 
 The paper's figures are not reproduced as images here; these are the same sweeps run through
-our model (:mod:`sim_nodes.hydropneumatic` as read from Eqs. 3-4), so that they can be set
+our model (:mod:`vbench_physics.hydropneumatic` as read from Eqs. 3-4), so that they can be set
 beside them: elastic force against deflection for V0, d1 and d2 (Fig. 6), damping force
 against velocity for the orifice diameters and d2 (Fig. 8), and the three-orifice circuit
 against the traditional two-orifice one, i.e. without check valve 5 and orifice 6 (Fig. 9).
@@ -13,9 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
-from sim_nodes import kernel
-from sim_nodes.suspension import SuspensionConfig, load_suspension
-from sim_nodes.vehicle import Vehicle, load_vehicle
+from vbench_physics import kernel
+from vbench_physics.suspension import SuspensionConfig, load_suspension
+from vbench_physics.vehicle import Vehicle, load_vehicle
 
 
 def _variant(base: SuspensionConfig, **changes: float) -> SuspensionConfig:

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import bilinear, sosfilt, tf2sos
 
-from bench_nodes.indicators import rms
+from vbench_core.indicators import rms
 
 
 @dataclass(frozen=True)

@@ -18,6 +18,23 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
+PACKAGES = {
+    "vbench_core": REPO / "bench_nodes" / "vbench_core",
+    "vbench_bag": REPO / "bench_nodes" / "vbench_bag",
+    "vbench_physics": REPO / "sim_nodes" / "vbench_physics",
+    "vbench_ros": REPO / "bench_nodes" / "vbench_ros",
+    "analysis": REPO / "analysis",
+    "bench_nodes": REPO / "bench_nodes" / "bench_nodes",
+    "sim_nodes": REPO / "sim_nodes" / "sim_nodes",
+    "vbench_cli": REPO / "bench_nodes" / "vbench_cli",
+}
+"""Every Python package of the product, by floor (docs/architecture.md), and its folder."""
+SHIPPED_CONFIG = PACKAGES["vbench_physics"] / "config"
+
+
+def source_files() -> list[Path]:
+    """Every module of the product (not the tests)."""
+    return sorted(p for d in PACKAGES.values() for p in d.rglob("*.py"))
 
 
 def vbench_exe() -> str:
@@ -29,7 +46,7 @@ def vbench_exe() -> str:
 def vbench_inprocess(*args: str) -> subprocess.CompletedProcess[str]:
     """``vbench ARGS`` through ``main()`` in this process (no 2 s of imports per call): exit
     code, stdout and stderr as a subprocess would give them. For paths that start no ROS."""
-    from bench_nodes.cli.main import main
+    from vbench_cli.main import main
 
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
@@ -103,6 +120,6 @@ def procs() -> Iterator[Processes]:
 def pytest_sessionstart(session: pytest.Session) -> None:
     """Compile the simulator's kernel into numba's cache once, before any test starts a bench
     node in another process (which would otherwise compile it while a run waits for it)."""
-    from sim_nodes.model import warm_up
+    from vbench_physics.model import warm_up
 
     warm_up()

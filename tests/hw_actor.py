@@ -29,7 +29,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 
-from bench_nodes import contract
+from vbench_core import contract
 
 SETPOINT = contract.ACTUATOR_SETPOINT.name
 

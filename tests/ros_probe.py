@@ -29,7 +29,7 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
-from bench_nodes import contract
+from vbench_core import contract
 
 
 class Track:

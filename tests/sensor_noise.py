@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import math
 
-from sim_nodes.sensors import load_sensors
-from sim_nodes.vehicle import load_vehicle
+from vbench_physics.sensors import load_sensors
+from vbench_physics.vehicle import load_vehicle
 
 KEYS = ("rms_accel", "rms_deflection", "rms_tyre_load", "rms_tyre_load_spring")
 

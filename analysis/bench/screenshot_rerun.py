@@ -2,12 +2,12 @@
 
     .venv/bin/python analysis/bench/screenshot_rerun.py [--out docs/img/rerun_view.png]
 
-Steps: the three paper suspensions (air spring, original HP, optimised HP) run on the same ISO
-road through the simulated bench's physics core (``sim_nodes.model.simulate``, no ROS); each run
-is written as a vbench bag with ``bench_nodes.bag.BagWriter``; ``vbench view --save`` turns the
-bags into one .rrd; the Rerun viewer opens it in a virtual X display and saves a screenshot
-(``rerun FILE.rrd --screenshot-to PNG --window-size WxH``), which is then scaled down to
-1600x1000 and reduced to 256 colours.
+Steps: the three paper suspensions (air spring, original HP, optimised HP) run on the same ISO road
+through the simulated bench's physics core (``vbench_physics.model.simulate``, no ROS); each run is
+written as a vbench bag with ``vbench_bag.writer.BagWriter``; ``vbench view --save`` turns the bags
+into one .rrd; the Rerun viewer opens it in a virtual X display and saves a screenshot (``rerun
+FILE.rrd --screenshot-to PNG --window-size WxH``), which is then scaled down to 1600x1000 and
+reduced to 256 colours.
 
 Needs Debian's ``xvfb`` (unless a DISPLAY is set) and a Vulkan driver: ``mesa-vulkan-drivers``
 gives lavapipe, a software rasteriser (``apt-get install -y xvfb mesa-vulkan-drivers``).
@@ -24,9 +24,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from bench_nodes import contract
-from bench_nodes.bag import BagWriter
-from bench_nodes.cdr import IMU_DOUBLES, IMU_LINEAR_ACCEL, ImuCodec, JointStateCodec
+from vbench_bag.cdr import IMU_DOUBLES, IMU_LINEAR_ACCEL, ImuCodec, JointStateCodec
+from vbench_bag.writer import BagWriter
+from vbench_core import contract
 
 REPO = Path(__file__).resolve().parents[2]
 SUSPENSIONS = ("air_spring", "hp_original", "hp_optimised")
@@ -44,12 +44,12 @@ STREAMS = (
 
 def simulated_bag(folder: Path, suspension: str, t0_ns: int) -> None:
     """Run ``suspension`` on the road through the physics core and write it as a bag."""
-    from bench_nodes.playback import played, ramp_samples
-    from bench_nodes.road import generate, make_spec
-    from sim_nodes.model import simulate
-    from sim_nodes.sensors import load_sensors
-    from sim_nodes.suspension import load_suspension
-    from sim_nodes.vehicle import load_actuator, load_vehicle
+    from vbench_core.playback import played, ramp_samples
+    from vbench_core.road import generate, make_spec
+    from vbench_physics.model import simulate
+    from vbench_physics.sensors import load_sensors
+    from vbench_physics.suspension import load_suspension
+    from vbench_physics.vehicle import load_actuator, load_vehicle
 
     spec = make_spec(road_class=ROAD_CLASS, speed_kmh=SPEED_KMH, duration_s=DURATION_S)
     veh, act, sen = load_vehicle(), load_actuator(), load_sensors()

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from analysis.design.nsga2 import ObjectiveFn
-from bench_nodes.errors import VbenchError
+from vbench_core.errors import VbenchError
 
 CONNECT_TIMEOUT_S = 20.0
 CHUNKS_PER_THREAD = 1

@@ -107,7 +107,7 @@ from analysis.design.pruning import (
     prune_pcd,
     prune_pcd_hv,
 )
-from bench_nodes.errors import VbenchError
+from vbench_core.errors import VbenchError
 
 ObjectiveFn = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray | None]]
 Evaluator = Callable[[ObjectiveFn, np.ndarray], tuple[np.ndarray, np.ndarray | None]]

@@ -29,19 +29,19 @@ Choices made here (the paper does not state them):
   ``g = (d1 + margin - d2) / d2``; (2) section 2.5's deflection limit, read on the *peak*
   (``max |deflection - mean|`` over every window), the stricter reading of "the dynamic
   deflection is less than one third of the stroke": ``g = peak / (stroke / 3) - 1``; (3) the
-  precharge must be below the static gas pressure that carries the load (sim_nodes.hydropneumatic
-  refuses the strut otherwise), ``g = P0 / P_s - 1``. Within Table 3's box (3) always holds for
-  the shipped vehicle; (4)-(8) the hardware limits of :mod:`sim_nodes.limits` over every road
-  (rated pressure, cavitation floor, accumulator pressure ratio, rod buckling with its safety
-  factor, the slender-orifice law's Reynolds range), each its margin ``value / allowed - 1``, with
-  the limits taken from the base strut's YAML.
+  precharge must be below the static gas pressure that carries the load
+  (vbench_physics.hydropneumatic refuses the strut otherwise), ``g = P0 / P_s - 1``. Within
+  Table 3's box (3) always holds for the shipped vehicle; (4)-(8) the hardware limits of
+  :mod:`vbench_physics.limits` over every road (rated pressure, cavitation floor, accumulator
+  pressure ratio, rod buckling with its safety factor, the slender-orifice law's Reynolds range),
+  each its margin ``value / allowed - 1``, with the limits taken from the base strut's YAML.
 * Normalised front (progress hypervolume): objectives divided by those of ``hp_original`` on the
   same roads; reference point 2 in each (twice the original strut).
 * Compromise rule (section 3.2.2), see :func:`compromise`; rounding (Table 7's last column), see
   :data:`ROUNDING_GRID` and :func:`best_grid_corner` (the neighbouring grid corners of the
   chosen point are evaluated and the best feasible one by the same rule is kept).
 
-Pure numpy; the simulation is :func:`sim_nodes.model.simulate_batch` (numba, parallel over
+Pure numpy; the simulation is :func:`vbench_physics.model.simulate_batch` (numba, parallel over
 individuals). The writers at the end do the file I/O (matplotlib only in :func:`plot_front`).
 """
 
@@ -59,14 +59,14 @@ from typing import Any
 import numpy as np
 
 from analysis.design import nsga2
-from bench_nodes.errors import ConfigError
-from bench_nodes.indicators import analysis_window
-from bench_nodes.playback import played, ramp_samples
-from bench_nodes.road import generate, make_spec
-from sim_nodes import hydropneumatic, limits
-from sim_nodes.model import simulate_batch
-from sim_nodes.suspension import SuspensionConfig, load_suspension
-from sim_nodes.vehicle import Actuator, Vehicle, load_actuator, load_vehicle
+from vbench_core.errors import ConfigError
+from vbench_core.indicators import analysis_window
+from vbench_core.playback import played, ramp_samples
+from vbench_core.road import generate, make_spec
+from vbench_physics import hydropneumatic, limits
+from vbench_physics.model import simulate_batch
+from vbench_physics.suspension import SuspensionConfig, load_suspension
+from vbench_physics.vehicle import Actuator, Vehicle, load_actuator, load_vehicle
 
 PROBLEM_NAME = "suspension"
 VARIABLES = ("V0_L", "d2_mm", "d1_mm", "dz_mm", "dj_mm")
@@ -147,7 +147,7 @@ def load_problem_spec(path: str | Path) -> ProblemSpec:
     Raises:
         ConfigError: naming the file and the key (unknown keys, lower bound above upper, ...).
     """
-    from bench_nodes.yamlconfig import read_yaml
+    from vbench_core.yamlconfig import read_yaml
 
     data, _ = read_yaml(path, "problem")
     src = f"problem file '{path}'"

@@ -2,7 +2,7 @@
 
 Passive (nothing moves): a node in this process finds the publishers of the driver's streams
 (``ACTUATOR_FEEDBACK``, ``ACCELEROMETER``, ``DISPLACEMENT``) on the ROS graph, subscribes raw for
-``duration_s``, and hands what it saw to :mod:`bench_nodes.conformance`. It never publishes.
+``duration_s``, and hands what it saw to :mod:`vbench_core.conformance`. It never publishes.
 """
 
 from __future__ import annotations
@@ -13,8 +13,10 @@ from typing import Any
 
 import numpy as np
 
-from bench_nodes import cdr, contract
-from bench_nodes.conformance import Check, Endpoint, Seen, check_stream
+from vbench_bag import cdr
+from vbench_core import contract
+from vbench_core.conformance import Check, Endpoint, Seen, check_stream
+from vbench_ros import rostypes
 
 DRIVER_STREAMS = (contract.ACTUATOR_FEEDBACK, contract.ACCELEROMETER, contract.DISPLACEMENT)
 
@@ -95,8 +97,8 @@ def check(duration_s: float = 3.0, discovery_s: float = 5.0,
         for t in DRIVER_STREAMS:
             if any(e.msg_type == t.msg_type for e in endpoints[t.name]):
                 subs.append(node.create_subscription(
-                    contract.msg_class(t), t.name, listeners[t.name],
-                    contract.qos_profile(t.qos), raw=True))  # fmt: skip
+                    rostypes.msg_class(t), t.name, listeners[t.name],
+                    rostypes.qos_profile(t.qos), raw=True))  # fmt: skip
         t_end = time.monotonic() + duration_s + 0.5  # + the subscriptions' matching
         while time.monotonic() < t_end:
             time.sleep(0.05)

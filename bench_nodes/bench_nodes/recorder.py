@@ -1,6 +1,6 @@
 """ROS 2 recorder node: every contract topic, raw CDR bytes, into a rosbag2-style MCAP bag.
 
-Wiring only; the bag format is :mod:`bench_nodes.bag`, the checks :mod:`bench_nodes.integrity`.
+Wiring only; the bag format is :mod:`vbench_bag.writer`, the checks :mod:`vbench_core.integrity`.
 
 - raw (serialized) subscriptions to every topic of ``contract.TOPICS``: the bytes are written
   exactly as received (``serialize_message`` is never used: it can append junk bytes);
@@ -49,12 +49,14 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
-from bench_nodes import cdr, contract
-from bench_nodes.bag import FLUSH_S, BagWriter
-from bench_nodes.errors import VbenchError
-from bench_nodes.integrity import StampTracker, verdict
-from bench_nodes.msgdefs import starts_with_header
-from bench_nodes.spinning import run_node
+from vbench_bag import cdr
+from vbench_bag.msgdefs import starts_with_header
+from vbench_bag.writer import FLUSH_S, BagWriter
+from vbench_core import contract
+from vbench_core.errors import VbenchError
+from vbench_core.integrity import StampTracker, verdict
+from vbench_ros import rostypes
+from vbench_ros.spinning import run_node
 
 STREAMS = (
     contract.ACTUATOR_SETPOINT,
@@ -117,12 +119,12 @@ class RecorderNode(Node):
         self.handlers = {}
         for t in contract.TOPICS:
             self.subs[t.name] = self.rx.create_subscription(
-                contract.msg_class(t), t.name, _never, contract.qos_profile(t.qos), raw=True,
+                rostypes.msg_class(t), t.name, _never, rostypes.qos_profile(t.qos), raw=True,
             )  # fmt: skip
             self.handlers[t.name] = self._recorder_for(t.name)
         self.status_pub = self.create_publisher(
             DiagnosticArray, contract.STATUS_RECORDER.name,
-            contract.qos_profile(contract.STATUS_QOS),
+            rostypes.qos_profile(contract.STATUS_QOS),
         )  # fmt: skip
         self.create_timer(1.0 / contract.STATUS_RECORDER.rate_hz, self.publish_status)
         self.create_timer(FLUSH_TICK_S, self.flush_bag)

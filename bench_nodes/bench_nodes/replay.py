@@ -55,10 +55,11 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from bench_nodes import contract
-from bench_nodes.bag import RecordingError, bag_files, mcap_file
-from bench_nodes.errors import VbenchError
-from bench_nodes.spinning import run_node
+from vbench_bag.writer import RecordingError, bag_files, mcap_file
+from vbench_core import contract
+from vbench_core.errors import VbenchError
+from vbench_ros import rostypes
+from vbench_ros.spinning import run_node
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 CLOCK_TOPIC = "/clock"
@@ -446,7 +447,7 @@ class ReplayNode(Node):
             self.create_timer(0.5, self._watch_for_a_bench)  # and stop if one appears later
         self.out_names = [replay_topic(c.name, self.to_actuator) for c in self.window.channels]
         self.pubs = [
-            self.create_publisher(_msg_class(c.msg_type), name, contract.qos_profile(c.qos))
+            self.create_publisher(_msg_class(c.msg_type), name, rostypes.qos_profile(c.qos))
             for c, name in zip(self.window.channels, self.out_names, strict=True)
         ]
         self.counts = [0] * len(self.pubs)

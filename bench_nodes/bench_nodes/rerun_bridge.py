@@ -3,7 +3,7 @@
 Subscribes to the four contract streams with raw, BEST_EFFORT subscriptions of small depth:
 a reliable writer does not wait for a best-effort reader, so a slow bridge drops its own
 samples and never holds up the bench or the recorder (the recorder's counts prove it). Every
-``decimate``-th sample by sample index (default 10: 100 Hz) is decoded (:mod:`bench_nodes.cdr`)
+``decimate``-th sample by sample index (default 10: 100 Hz) is decoded (:mod:`vbench_bag.cdr`)
 and buffered; the buffers go to Rerun every 0.1 s as columns (``send_columns``).
 
 Entity paths are those of ``vbench view`` (``analysis/rerun_view.py``), on the same
@@ -32,9 +32,10 @@ from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 
-from bench_nodes import cdr, contract
-from bench_nodes.errors import VbenchError
-from bench_nodes.spinning import run_node
+from vbench_bag import cdr
+from vbench_core import contract
+from vbench_core.errors import VbenchError
+from vbench_ros.spinning import run_node
 
 DEFAULT_URL = "rerun+http://127.0.0.1:9876/proxy"
 TIMELINE = "sample_time"

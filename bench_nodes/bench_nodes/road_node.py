@@ -46,13 +46,15 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
-from bench_nodes import cdr, contract, iso8608
-from bench_nodes.drive import load_drive, require_drive
-from bench_nodes.envelope import EnvelopeGuard, load_envelope, require
-from bench_nodes.errors import VbenchError
-from bench_nodes.motion import raised_cosine_motion
-from bench_nodes.playback import Player, Sample, settle
-from bench_nodes.road import RoadProfile, generate, make_spec
+from vbench_bag import cdr
+from vbench_core import contract, iso8608
+from vbench_core.drive import load_drive, require_drive
+from vbench_core.envelope import EnvelopeGuard, load_envelope, require
+from vbench_core.errors import VbenchError
+from vbench_core.motion import raised_cosine_motion
+from vbench_core.playback import Player, Sample, settle
+from vbench_core.road import RoadProfile, generate, make_spec
+from vbench_ros import rostypes
 
 EXIT_COMPLETED, EXIT_BAD_INPUT, EXIT_STOPPED, EXIT_TRIPPED = 0, 2, 3, 4
 ANSWER_TIMEOUT_S = 5.0
@@ -120,7 +122,7 @@ class RoadNode(Node):
                 ("drive_file", ""),
                 ("drive_sha256", ""),
                 ("lead_s", 0.0),
-                ("motion_amplitude_m", 0.0),  # > 0: play bench_nodes.motion, not a road
+                ("motion_amplitude_m", 0.0),  # > 0: play vbench_core.motion, not a road
                 ("motion_period_s", 2.0),
             ],
         )
@@ -156,7 +158,7 @@ class RoadNode(Node):
         self.min_subscribers = int(v["min_subscribers"])
         self.subscriber_timeout_s = float(v["subscriber_timeout_s"])
         env = load_envelope(v["envelope_file"] or None)
-        if v["drive_file"]:  # a drive file instead of the generated road (bench_nodes.drive)
+        if v["drive_file"]:  # a drive file instead of the generated road (vbench_core.drive)
             profile = load_drive(v["drive_file"], self.fs)
             if v["drive_sha256"] and profile.sha256 != v["drive_sha256"]:
                 raise VbenchError(f"drive file '{v['drive_file']}' changed since the run was "
@@ -186,13 +188,13 @@ class RoadNode(Node):
         self.pub = self.create_publisher(
             JointState,
             contract.ACTUATOR_SETPOINT.name,
-            contract.qos_profile(contract.ACTUATOR_SETPOINT.qos),
+            rostypes.qos_profile(contract.ACTUATOR_SETPOINT.qos),
         )
         self.status_pub = self.create_publisher(
-            DiagnosticArray, contract.STATUS_ROAD.name, contract.qos_profile(contract.STATUS_QOS)
+            DiagnosticArray, contract.STATUS_ROAD.name, rostypes.qos_profile(contract.STATUS_QOS)
         )
         self.create_subscription(
-            Bool, contract.ESTOP.name, self._on_estop, contract.qos_profile(contract.ESTOP.qos)
+            Bool, contract.ESTOP.name, self._on_estop, rostypes.qos_profile(contract.ESTOP.qos)
         )
         self.create_service(Trigger, contract.ROAD_STOP_SERVICE, self._on_stop)
         self.fb_sub = None
@@ -212,18 +214,18 @@ class RoadNode(Node):
         for node in sorted(listen):
             self.create_subscription(
                 DiagnosticArray, contract.STATUS_BY_NODE[node].name, self._on_status,
-                contract.qos_profile(contract.STATUS_QOS),
+                rostypes.qos_profile(contract.STATUS_QOS),
             )  # fmt: skip
         if self.lead_s:
             self.fb_sub = self.create_subscription(
                 JointState, contract.ACTUATOR_FEEDBACK.name, self._on_bench_clock,
-                contract.qos_profile(contract.ACTUATOR_FEEDBACK.qos), raw=True,
+                rostypes.qos_profile(contract.ACTUATOR_FEEDBACK.qos), raw=True,
             )  # fmt: skip
         if self.window:
             topic = answers[v["answer_topic"]]
             self.fb_sub = self.create_subscription(
-                contract.msg_class(topic), topic.name, self._on_answer,
-                contract.qos_profile(topic.qos), raw=True,
+                rostypes.msg_class(topic), topic.name, self._on_answer,
+                rostypes.qos_profile(topic.qos), raw=True,
             )  # fmt: skip
         self.codec = cdr.JointStateCodec(
             contract.ACTUATOR_SETPOINT.frame_id, [contract.ACTUATOR_JOINT], 1, 1, 0

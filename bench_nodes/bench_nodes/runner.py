@@ -24,8 +24,9 @@ from typing import Any
 
 import yaml
 
-from bench_nodes import contract
-from bench_nodes.errors import VbenchError
+from vbench_core import contract
+from vbench_core.errors import VbenchError
+from vbench_ros import rostypes
 
 BIN = Path(sys.executable).parent
 REPO_PARAMS = Path(__file__).resolve().parents[2] / "ros_ws" / "params"
@@ -95,7 +96,7 @@ class StatusWatcher:
         self.stop_client = self.node.create_client(Trigger, contract.ROAD_STOP_SERVICE)
         for t in contract.status_topics():  # every node's, on its own topic
             self.node.create_subscription(DiagnosticArray, t.name, self._on_status,
-                                          contract.qos_profile(t.qos))  # fmt: skip
+                                          rostypes.qos_profile(t.qos))  # fmt: skip
         self.executor = EventsExecutor()
         self.executor.add_node(self.node)
         self._stop = threading.Event()

@@ -1,6 +1,6 @@
 """ROS 2 safety supervisor: watches the bench against graded limits and trips the e-stop.
 
-Wiring only; the checks are :mod:`bench_nodes.safety`.
+Wiring only; the checks are :mod:`vbench_core.safety`.
 
 - subscribes to the setpoint, feedback, accelerometer, displacement and e-stop topics, and to
   the status topic (to know when a run is under way);
@@ -30,10 +30,12 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
-from bench_nodes import cdr, contract
-from bench_nodes.indicators import RunningRms
-from bench_nodes.safety import SENSORS, Event, Supervisor, load_limits
-from bench_nodes.spinning import run_node
+from vbench_bag import cdr
+from vbench_core import contract
+from vbench_core.indicators import RunningRms
+from vbench_core.safety import SENSORS, Event, Supervisor, load_limits
+from vbench_ros import rostypes
+from vbench_ros.spinning import run_node
 
 RESET_SERVICE = "/vbench/safety/reset"
 RUNNING_STATES = {"ramp_in", "run", "ramp_out", "stopping"}
@@ -58,20 +60,20 @@ class SupervisorNode(Node):
         self.running = False
         self.sums = {"accel": RunningRms(), "travel": RunningRms()}  # live RMS (m/s^2, m)
         self._lock = threading.Lock()
-        qos = contract.qos_profile(contract.STREAM_QOS)
+        qos = rostypes.qos_profile(contract.STREAM_QOS)
         self.estop_pub = self.create_publisher(
-            Bool, contract.ESTOP.name, contract.qos_profile(contract.ESTOP.qos)
+            Bool, contract.ESTOP.name, rostypes.qos_profile(contract.ESTOP.qos)
         )
         self.status_pub = self.create_publisher(
             DiagnosticArray, contract.STATUS_SUPERVISOR.name,
-            contract.qos_profile(contract.STATUS_QOS),
+            rostypes.qos_profile(contract.STATUS_QOS),
         )  # fmt: skip
         self.checked_pub = self.create_publisher(
-            Time, contract.SAFETY_CHECKED.name, contract.qos_profile(contract.SAFETY_CHECKED.qos)
+            Time, contract.SAFETY_CHECKED.name, rostypes.qos_profile(contract.SAFETY_CHECKED.qos)
         )
         self.acked_ns = -1
         self.ack_ns = contract.SAFETY_ACK_EVERY * 1_000_000_000 // contract.SAMPLE_RATE_HZ
-        # raw bytes, decoded by bench_nodes.cdr: message objects cost more than the checks
+        # raw bytes, decoded by vbench_bag.cdr: message objects cost more than the checks
         self.subs = {}
         for topic, cls, cb in (
             (contract.ACTUATOR_SETPOINT, JointState, self._on_setpoint),
@@ -84,11 +86,11 @@ class SupervisorNode(Node):
             )
         self.streams = ("setpoint", *SENSORS)
         self.create_subscription(
-            Bool, contract.ESTOP.name, self._on_estop, contract.qos_profile(contract.ESTOP.qos)
+            Bool, contract.ESTOP.name, self._on_estop, rostypes.qos_profile(contract.ESTOP.qos)
         )
         self.create_subscription(
             DiagnosticArray, contract.STATUS_ROAD.name, self._on_status,
-            contract.qos_profile(contract.STATUS_QOS),
+            rostypes.qos_profile(contract.STATUS_QOS),
         )  # fmt: skip
         self.create_service(Trigger, RESET_SERVICE, self._on_reset)
         self.create_timer(0.01, self._check_stale)

@@ -17,7 +17,7 @@ vbench_road:
     ramp_out_s: 2.0
     stop_ramp_s: 2.0         # stop service / SIGINT
     estop_ramp_s: 0.5        # e-stop and envelope-guard trips
-    envelope_file: ""        # "" = the shipped bench_nodes/config/envelope.yaml
+    envelope_file: ""        # "" = the shipped bench_nodes/vbench_core/config/envelope.yaml
     rate: 1.0                # 1.0 = real time
     min_subscribers: 1
     subscriber_timeout_s: 120.0   # the first run on a machine compiles the bench kernel

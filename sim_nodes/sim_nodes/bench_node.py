@@ -1,6 +1,6 @@
 """ROS 2 simulated-bench node: stands in for the hardware on the same topic contract.
 
-Wiring only; the physics is :class:`sim_nodes.model.Bench` (the kernel ``simulate`` uses).
+Wiring only; the physics is :class:`vbench_physics.model.Bench` (the kernel ``simulate`` uses).
 
 - subscribes to ``contract.ACTUATOR_SETPOINT``;
 - publishes ``ACTUATOR_FEEDBACK`` (platen position, velocity, force), ``ACCELEROMETER`` and
@@ -13,7 +13,7 @@ Modes (parameter ``mode``):
 - ``free_running``: the hardware stand-in. The node runs on its own sample clock at ``fs_hz``
   (paced, with catch-up), outputs carry its own ``t0 + k / fs`` stamps, and it is the reference
   driver of the contract (``contract`` docstring): setpoints are buffered and each is played at
-  its stamp (:class:`bench_nodes.setpoint_buffer.SetpointBuffer`); an underrun or ``ESTOP``
+  its stamp (:class:`vbench_core.setpoint_buffer.SetpointBuffer`); an underrun or ``ESTOP``
   true tapers to neutral on its own over ``taper_s``.
 
 ``fault`` (conformance tests of ``vbench bench check`` only): ``publish_time_stamps`` stamps
@@ -34,15 +34,17 @@ from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Bool
 
-from bench_nodes import cdr, contract
-from bench_nodes.errors import VbenchError
-from bench_nodes.setpoint_buffer import SetpointBuffer
-from bench_nodes.spinning import run_node
-from sim_nodes import kernel
-from sim_nodes.model import Bench, BenchSample
-from sim_nodes.sensors import load_sensors
-from sim_nodes.suspension import load_suspension
-from sim_nodes.vehicle import load_actuator, load_vehicle
+from vbench_bag import cdr
+from vbench_core import contract
+from vbench_core.errors import VbenchError
+from vbench_core.setpoint_buffer import SetpointBuffer
+from vbench_physics import kernel
+from vbench_physics.model import Bench, BenchSample
+from vbench_physics.sensors import load_sensors
+from vbench_physics.suspension import load_suspension
+from vbench_physics.vehicle import load_actuator, load_vehicle
+from vbench_ros import rostypes
+from vbench_ros.spinning import run_node
 
 MODES = ("lockstep", "free_running")
 FAULTS = ("", "publish_time_stamps", "frame")
@@ -98,7 +100,7 @@ class BenchNode(Node):
         self._lock = threading.Lock()
 
         def pub(topic: contract.Topic, cls: type) -> object:
-            return self.create_publisher(cls, topic.name, contract.qos_profile(topic.qos))
+            return self.create_publisher(cls, topic.name, rostypes.qos_profile(topic.qos))
 
         self.feedback_pub = pub(contract.ACTUATOR_FEEDBACK, JointState)
         self.accel_pub = pub(contract.ACCELEROMETER, Imu)
@@ -108,12 +110,12 @@ class BenchNode(Node):
             JointState,
             contract.ACTUATOR_SETPOINT.name,
             self._on_setpoint,
-            contract.qos_profile(contract.ACTUATOR_SETPOINT.qos),
+            rostypes.qos_profile(contract.ACTUATOR_SETPOINT.qos),
             raw=True,
         )
         # pre-encoded messages (cdr): building message objects costs more than the physics
         self.create_subscription(
-            Bool, contract.ESTOP.name, self._on_estop, contract.qos_profile(contract.ESTOP.qos)
+            Bool, contract.ESTOP.name, self._on_estop, rostypes.qos_profile(contract.ESTOP.qos)
         )
         wrong = self.fault == "frame"
         self.fb_codec = cdr.JointStateCodec(

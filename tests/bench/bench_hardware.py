@@ -33,9 +33,9 @@ import yaml
 REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO))
 
-from bench_nodes import contract  # noqa: E402
 from tests.conftest import Processes  # noqa: E402
-from tests.test_hardware_ros import actor, finish, hw_run, stand_in, statuses  # noqa: E402
+from tests.nodes.test_hardware_ros import actor, finish, hw_run, stand_in, statuses  # noqa: E402
+from vbench_core import contract  # noqa: E402
 
 
 def bench_env() -> dict[str, str]:
@@ -94,7 +94,7 @@ def latency(repeat: int) -> None:
                     extra: list[str] = []
                     if how == "limit":
                         lim = yaml.safe_load(
-                            (REPO / "bench_nodes/bench_nodes/config/safety.yaml").read_text())
+                            (REPO / "bench_nodes/vbench_core/config/safety.yaml").read_text())
                         lim.update(travel_warn_m=0.004, travel_trip_m=0.006)
                         (t / "tight.yaml").write_text(yaml.safe_dump(lim))
                         extra = ["--safety", str(t / "tight.yaml")]
@@ -118,7 +118,7 @@ def latency(repeat: int) -> None:
                     taper = next((int(kv["taper_start_ns"]) for kv in bench
                                   if kv.get("taper_start_ns")), None)  # fmt: skip
                     if how == "limit":
-                        from analysis.bagread import load
+                        from vbench_bag.reader import load
 
                         bag = load(t / how)
                         d_t = bag.stamps[contract.DISPLACEMENT.name]

@@ -17,7 +17,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from analysis.bagread import STREAMS, load
+from vbench_bag.reader import STREAMS, load
 
 
 def rosbags_decode(bag: Path) -> int:

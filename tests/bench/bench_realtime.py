@@ -24,8 +24,8 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO))
 
-from bench_nodes.playback import played  # noqa: E402
-from bench_nodes.road import generate, make_spec  # noqa: E402
+from vbench_core.playback import played  # noqa: E402
+from vbench_core.road import generate, make_spec  # noqa: E402
 
 BIN = Path(sys.executable).parent
 

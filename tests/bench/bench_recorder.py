@@ -33,9 +33,10 @@ TOPIC = "/vbench_bench/imu"
 
 
 def _qos():
-    from bench_nodes import contract
+    from vbench_core import contract
+    from vbench_ros import rostypes
 
-    return contract.qos_profile(contract.STREAM_QOS)
+    return rostypes.qos_profile(contract.STREAM_QOS)
 
 
 def publish(rate: int, seconds: float) -> None:
@@ -44,7 +45,7 @@ def publish(rate: int, seconds: float) -> None:
     import rclpy
     from sensor_msgs.msg import Imu
 
-    from bench_nodes.cdr import IMU_DOUBLES, ImuCodec
+    from vbench_bag.cdr import IMU_DOUBLES, ImuCodec
 
     rclpy.init()
     node = rclpy.create_node("bench_recorder_pub")

@@ -1,6 +1,6 @@
 """Benchmark: how closely `vbench replay` at rate 1 keeps the recorded timing on this machine.
 
-Replays the 10 s, 1 kHz source bag of tests/test_replay_ros.py (every contract stream) into a
+Replays the 10 s, 1 kHz source bag of tests/nodes/test_replay_ros.py (every contract stream) into a
 subscriber process and prints the interval error |received interval - recorded interval| (p50,
 p99, max) and the replayed span against the recorded one, with the load average. These are
 measurements, not pass/fail: a loaded shared machine moves them (the README's figures: p99
@@ -24,9 +24,9 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO))
 
-from bench_nodes import contract  # noqa: E402
-from bench_nodes.bag import BagWriter  # noqa: E402
-from tests.test_replay_ros import PROBE, STREAMS, _messages, _rows  # noqa: E402
+from tests.nodes.test_replay_ros import PROBE, STREAMS, _messages, _rows  # noqa: E402
+from vbench_bag.writer import BagWriter  # noqa: E402
+from vbench_core import contract  # noqa: E402
 
 VBENCH = str(Path(sys.executable).parent / "vbench")
 

@@ -17,8 +17,8 @@ import time
 
 import numpy as np
 
-from bench_nodes.iso8608 import band_sigma
-from bench_nodes.road import generate, iso_sigma, make_spec
+from vbench_core.iso8608 import band_sigma
+from vbench_core.road import generate, iso_sigma, make_spec
 
 
 def _best_of(fn, n: int) -> tuple[float, object]:

@@ -14,7 +14,7 @@ A kill's loss is the largest over the streams. The baseline, measured in the sam
 recorder's chunk period in its own killed file (recover keeps it as ``*.mcap.damaged``): the
 median log-time step between the starts of consecutive chunks, what an open chunk holds when
 it is closed. Printed: each kill's loss per stream and its chunk period, then the losses, their
-max, and the max as a ratio to ``bench_nodes.bag.FLUSH_S`` and to the largest chunk period.
+max, and the max as a ratio to ``vbench_bag.writer.FLUSH_S`` and to the largest chunk period.
 ``--busy``: a Python busy loop holds one core through every run (bench_run.py's stress
 harness). Every process this script starts is ended, kill or not.
 
@@ -44,7 +44,7 @@ RAMP_SAMPLES = 2000  # the road's ramp-in and ramp-out (2 s each at 1 kHz)
 
 
 def _streams() -> list:
-    from bench_nodes import contract
+    from vbench_core import contract
 
     return [contract.ACTUATOR_SETPOINT, contract.ACTUATOR_FEEDBACK, contract.ACCELEROMETER,
             contract.DISPLACEMENT]  # fmt: skip
@@ -57,13 +57,14 @@ def probe(out: Path, kill_pid: int, kill_at: int, idle_s: float) -> None:
     import rclpy
     from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 
-    from bench_nodes import cdr, contract
+    from vbench_bag import cdr
+    from vbench_ros import rostypes
 
     rclpy.init()
     node = rclpy.create_node("vbench_bench_sigkill_probe")
     topics = _streams()
-    subs = [node.create_subscription(contract.msg_class(t), t.name, lambda _: None,
-                                     contract.qos_profile(t.qos), raw=True)
+    subs = [node.create_subscription(rostypes.msg_class(t), t.name, lambda _: None,
+                                     rostypes.qos_profile(t.qos), raw=True)
             for t in topics]  # fmt: skip
     ws = _rclpy.WaitSet(len(subs), 0, 0, 0, 0, 0, node.context.handle)
     got: list[list[tuple[int, int]]] = [[] for _ in topics]
@@ -145,8 +146,8 @@ def _bag_tail(bag: Path) -> dict[str, int]:
     """The recovered bag's last header stamp per stream (ns)."""
     from mcap.reader import make_reader
 
-    from bench_nodes import cdr
-    from bench_nodes.bag import mcap_file
+    from vbench_bag import cdr
+    from vbench_bag.writer import mcap_file
 
     last: dict[str, int] = {}
     with open(mcap_file(bag), "rb") as fh:
@@ -234,7 +235,7 @@ def main() -> None:
     if a.probe:
         probe(Path(a.probe), a.kill_pid, a.kill_at, idle_s=3.0)
         return
-    from bench_nodes.bag import FLUSH_S
+    from vbench_bag.writer import FLUSH_S
 
     rng = random.Random(a.seed)
     short = {t.name: t.name.rsplit("/", 1)[-1] for t in _streams()}

@@ -18,12 +18,12 @@ import time
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from bench_nodes.playback import played
-from bench_nodes.road import generate, make_spec
-from sim_nodes import kernel
-from sim_nodes.model import simulate, simulate_batch
-from sim_nodes.suspension import SuspensionConfig, load_suspension
-from sim_nodes.vehicle import load_actuator, load_vehicle, pack
+from vbench_core.playback import played
+from vbench_core.road import generate, make_spec
+from vbench_physics import kernel
+from vbench_physics.model import simulate, simulate_batch
+from vbench_physics.suspension import SuspensionConfig, load_suspension
+from vbench_physics.vehicle import load_actuator, load_vehicle, pack
 
 
 def random_designs(base: SuspensionConfig, n: int, seed: int = 0) -> list[SuspensionConfig]:

@@ -1,1 +1,0 @@
-"""The ``vbench`` command line: one console script with subcommands."""

@@ -1,0 +1,431 @@
+"""Read vbench bags back into numpy arrays (pure Python + numpy; no rclpy).
+
+``load(path)`` accepts a bag folder or a bare ``.mcap`` and returns, per contract stream
+topic, the sample stamps (ns) and the data fields as arrays.
+
+The fast path never handles a message on its own. Per chunk it reads the chunk record,
+decompresses it, checks its CRC, reads the chunk's message indexes (offsets of each channel's
+records), and gathers every record of a channel into one ``(n, L)`` byte matrix with numpy
+fancy indexing. The stream types have a fixed CDR layout (a JointState or Imu with a constant
+frame, joint names and array lengths), so the stamps and doubles are then column slices of that
+matrix viewed as ``int32``/``uint32``/``float64``. The layout is taken from the first message
+(:mod:`vbench_bag.cdr`) and every other message is checked to share its constant bytes; a
+channel whose messages differ in shape falls back to decoding message by message. Tests
+compare both paths with rosbags on every message.
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from vbench_bag import cdr
+from vbench_bag.errors import BagReadError, RecordingError
+from vbench_bag.scan import (
+    CorruptRecordError,
+    bytes_apart,
+    chunk_records,
+    whole_file_crcs,
+)
+from vbench_core import contract
+
+MAGIC = b"\x89MCAP0\r\n"
+OP_CHUNK, OP_MESSAGE_INDEX, OP_MESSAGE = 0x06, 0x07, 0x05
+MSG_PREFIX = 1 + 8 + 2 + 4 + 8 + 8  # opcode, length, channel id, sequence, log, publish time
+STREAMS = (
+    contract.ACTUATOR_SETPOINT,
+    contract.ACTUATOR_FEEDBACK,
+    contract.ACCELEROMETER,
+    contract.DISPLACEMENT,
+)
+
+
+class _CorruptError(Exception):
+    """A chunk or index that does not parse (turned into a BagReadError by load)."""
+
+
+@dataclass(frozen=True)
+class Bag:
+    """A loaded bag: per topic, stamps (ns) and fields; plus the run metadata."""
+
+    path: Path
+    run: dict[str, str]
+    stamps: dict[str, np.ndarray]
+    fields: dict[str, dict[str, np.ndarray]]
+
+    def integrity(self) -> dict[str, Any]:
+        """The recorder's integrity report (empty if absent)."""
+        text = self.run.get("integrity", "")
+        return json.loads(text) if text else {}
+
+
+def mcap_paths(path: Path) -> list[Path]:
+    """The MCAP files of a bag folder, in order (rosbag2's split files ``_0``, ``_1`` ...), or
+    the file itself: :func:`vbench_bag.writer.bag_files`."""
+    from vbench_bag.writer import bag_files
+
+    if not path.exists():
+        raise BagReadError(f"bag '{path}' not found")
+    try:
+        return bag_files(path) if path.is_dir() else [path]
+    except RecordingError as exc:
+        raise BagReadError(str(exc)) from None
+
+
+def recovery_note(bag: Bag) -> str | None:
+    """One warning line for a bag that ``vbench bag recover`` repaired (None otherwise)."""
+    run = bag.run
+    if run.get("outcome") != "recovered":
+        return None
+    lost = run.get("recovered_lost")
+    if lost is None:  # a bag recovered before the count had a key of its own
+        try:
+            lost = str(sum(json.loads(run.get("recovery", "{}")).get("lost", {}).values()))
+        except (ValueError, AttributeError, TypeError):
+            lost = "an unknown number of"
+    return (f"warning: '{bag.path}' was repaired by 'vbench bag recover': {lost} messages "
+            f"lost ({run.get('outcome_reason', '')})")  # fmt: skip
+
+
+def require_constants(bag: Bag) -> None:
+    """Refuse a bag whose run constants recovery could not prove (one line, naming them)."""
+    unknown = bag.run.get("run_constants_unknown", "")
+    if unknown:
+        raise BagReadError(
+            f"'{bag.path}': run constants unknown ({unknown}): its run record failed its CRC "
+            "and no intact copy agrees; it cannot be compared"
+        )
+
+
+def load(path: str | Path) -> Bag:
+    """Load a bag (folder or .mcap): a vbench recording, or any rosbag2 MCAP bag with the
+    contract streams (uncompressed, zstd or lz4 chunks, CRCs computed or 0, one file or
+    several, message indexes or none). The run info is the ``vbench.run`` record, else
+    ``metadata.yaml``'s custom data.
+
+    Raises:
+        BagReadError: not found, not MCAP, truncated (suggesting ``vbench bag recover``),
+            corrupted (the data section or summary CRC, a chunk CRC, record or index that does
+            not check: damage that ``vbench bag recover`` reports too), of another profile,
+            or missing a contract stream channel.
+    """
+    paths = mcap_paths(Path(path))
+    parts = [_load_file(p) for p in paths]
+    run: dict[str, str] = {}
+    for _, r in parts:
+        run = r or run
+    if not run:
+        run = _custom_data(Path(path))
+    groups: dict[str, list[list[Rows | bytes]]] = {t.name: [] for t in STREAMS}
+    for g, _ in parts:
+        for name, data in g.items():
+            groups[name].append(data)
+    p = paths[0]
+    stamps: dict[str, np.ndarray] = {}
+    fields: dict[str, dict[str, np.ndarray]] = {}
+    try:
+        for t in STREAMS:
+            imu = t is contract.ACCELEROMETER
+            decoded = [_decode(g, imu) for g in groups[t.name]]
+            st = np.concatenate([d[0] for d in decoded])
+            fl = {k: _concat([d[1][k] for d in decoded]) for k in decoded[0][1]}
+            order = np.argsort(st, kind="stable")
+            stamps[t.name] = st[order]
+            fields[t.name] = {k: v[order] for k, v in fl.items()}
+    except cdr.CdrError as exc:
+        raise BagReadError(f"'{p}': a message does not decode ({exc})") from None
+    return Bag(p, run, stamps, fields)
+
+
+def _concat(arrays: list[np.ndarray]) -> np.ndarray:
+    """Rows of several files' field arrays (of possibly different widths: NaN-padded)."""
+    if len(arrays) == 1:
+        return arrays[0]
+    if arrays[0].ndim == 1:
+        return np.concatenate(arrays)
+    width = max(a.shape[1] for a in arrays)
+    return np.concatenate([np.pad(a, ((0, 0), (0, width - a.shape[1])),
+                                  constant_values=np.nan) for a in arrays])  # fmt: skip
+
+
+def _custom_data(path: Path) -> dict[str, str]:
+    """``metadata.yaml``'s custom data (a rosbag2 bag's run info), or nothing."""
+    import yaml
+
+    meta = (path if path.is_dir() else path.parent) / "metadata.yaml"
+    try:
+        cd = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]["custom_data"]
+    except (OSError, yaml.YAMLError, KeyError, TypeError):
+        return {}
+    return {str(k): str(v) for k, v in cd.items()} if isinstance(cd, dict) else {}
+
+
+def _load_file(p: Path) -> tuple[dict[str, list[Rows | bytes]], dict[str, str]]:
+    """One MCAP file's contract streams (gathered, not decoded) and its ``vbench.run``."""
+    from mcap.exceptions import McapError
+    from mcap.reader import make_reader
+
+    try:
+        with open(p, "rb") as fh:
+            magic = fh.read(8)
+            if magic != MAGIC and bytes_apart(magic, MAGIC) <= 2:
+                raise BagReadError(f"'{p}' has a damaged MCAP magic; run 'vbench bag recover'")
+            if magic != MAGIC:
+                raise BagReadError(f"'{p}' is not an MCAP file")
+            problem = whole_file_crcs(fh)  # what recover's scan would also find
+            if problem is not None:
+                raise BagReadError(f"'{p}' is truncated or corrupted ({problem}); "
+                                   f"run 'vbench bag recover'")  # fmt: skip
+            fh.seek(0)
+            reader = make_reader(fh)
+            header = reader.get_header()
+            if header.profile != "ros2":
+                raise BagReadError(f"'{p}' has MCAP profile {header.profile!r}, not 'ros2'")
+            summary = reader.get_summary()
+            if summary is None:
+                raise BagReadError(f"'{p}' is truncated (no summary); run 'vbench bag recover'")
+            ids = {c.topic: c.id for c in summary.channels.values()}
+            missing = [t.name for t in STREAMS if t.name not in ids]
+            if missing:
+                raise BagReadError(f"'{p}' has no channel {missing[0]}")
+            run: dict[str, str] = {}
+            for rec in reader.iter_metadata():
+                if rec.name == "vbench.run":
+                    run = dict(rec.metadata)
+            if not summary.chunk_indexes and sum(summary.statistics.channel_message_counts.values()
+                                                 if summary.statistics else [1]):  # fmt: skip
+                raise BagReadError(f"'{p}' has no chunk index (an unchunked MCAP): not supported")
+            groups = _gather(fh, summary, {ids[t.name] for t in STREAMS})
+    except BagReadError:
+        raise
+    except (_CorruptError, McapError, struct.error, OSError, EOFError, ValueError, KeyError) as exc:
+        raise BagReadError(
+            f"'{p}' is corrupted or truncated ({exc or type(exc).__name__}); "
+            "run 'vbench bag recover'"
+        ) from None
+    return {t.name: groups.get(ids[t.name], []) for t in STREAMS}, run
+
+
+def _gather(fh: Any, summary: Any, wanted: set[int]) -> dict[int, list[Rows | bytes]]:
+    """Per channel, its messages' data: one :class:`Rows` when every message has the same
+    length, else the messages as bytes. Chunks are decompressed into one buffer and each
+    channel is gathered from it in one numpy operation."""
+    pieces: list[bytes] = []
+    offsets: dict[int, list[np.ndarray]] = {c: [] for c in wanted}
+    ends: dict[int, list[np.ndarray]] = {c: [] for c in wanted}  # each message's chunk end
+    begins: dict[int, list[np.ndarray]] = {c: [] for c in wanted}
+    base = 0
+    for ci in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
+        indexed = bool(ci.message_index_offsets)  # a writer may leave message indexes out
+        chans = [c for c in ci.message_index_offsets if c in wanted] if indexed else None
+        if chans == []:
+            continue
+        fh.seek(ci.chunk_start_offset)
+        rec = fh.read(ci.chunk_length + ci.message_index_length)
+        if len(rec) != ci.chunk_length + ci.message_index_length or rec[0] != OP_CHUNK:
+            raise _CorruptError(f"chunk at {ci.chunk_start_offset}")
+        records = _chunk_records(rec, ci)
+        walked = None if indexed else _walk_offsets(records, wanted)
+        for c in chans if chans is not None else sorted(walked or {}):
+            offs = (
+                walked[c]
+                if walked is not None
+                else _index_offsets(rec, ci.message_index_offsets[c] - ci.chunk_start_offset, c)
+            )
+            offsets[c].append(offs + base)
+            ends[c].append(np.full(offs.size, base + len(records), dtype=np.int64))
+            begins[c].append(np.full(offs.size, base, dtype=np.int64))
+        pieces.append(records)
+        base += len(records)
+    everything = b"".join(pieces)
+    buf = np.frombuffer(everything, dtype=np.uint8)
+    empty = np.zeros(0, np.int64)
+    return {
+        c: _channel_data(
+            buf,
+            everything,
+            np.concatenate(o) if o else empty,
+            np.concatenate(begins[c]) if o else empty,
+            np.concatenate(ends[c]) if o else empty,
+            c,
+        )
+        for c, o in offsets.items()
+    }
+
+
+def _chunk_records(rec: bytes, ci: Any) -> bytes:
+    """The decompressed, CRC-checked records of a chunk record
+    (:func:`vbench_bag.scan.chunk_records`)."""
+    try:
+        return chunk_records(memoryview(rec)[9 : ci.chunk_length])
+    except CorruptRecordError as exc:
+        raise _CorruptError(f"chunk at {ci.chunk_start_offset}: {exc}") from None
+
+
+def _walk_offsets(records: bytes, wanted: set[int]) -> dict[int, np.ndarray]:
+    """Per wanted channel, the offsets of its message records in a chunk's records, found by
+    walking them (a chunk written without message indexes)."""
+    out: dict[int, list[int]] = {}
+    pos, end = 0, len(records)
+    while pos + 9 <= end:
+        op, n = struct.unpack_from("<BQ", records, pos)
+        if op == OP_MESSAGE and pos + 11 <= end:
+            (ch,) = struct.unpack_from("<H", records, pos + 9)
+            if ch in wanted:
+                out.setdefault(ch, []).append(pos)
+        pos += 9 + n
+    if pos != end:
+        raise _CorruptError("a record inside a chunk runs past it")
+    return {c: np.array(v, dtype=np.int64) for c, v in out.items()}
+
+
+def _index_offsets(rec: bytes, at: int, channel: int) -> np.ndarray:
+    """The record offsets (in the chunk's records) listed by a message index record."""
+    if at < 0 or at + 15 > len(rec) or rec[at] != OP_MESSAGE_INDEX:
+        raise _CorruptError("a message index is not where the chunk index says")
+    ch, n = struct.unpack_from("<HI", rec, at + 9)
+    if ch != channel or at + 15 + n > len(rec) or n % 16:
+        raise _CorruptError("a message index does not parse")
+    pairs = np.frombuffer(rec, dtype="<u8", count=n // 8, offset=at + 15).reshape(-1, 2)
+    return pairs[:, 1].astype(np.int64)
+
+
+def _channel_data(
+    buf: np.ndarray,
+    records: bytes,
+    offs: np.ndarray,
+    begins: np.ndarray,
+    ends: np.ndarray,
+    channel: int,
+) -> list[Rows | bytes]:
+    """A channel's message records, checked against their index."""
+    if offs.size == 0:
+        return []
+    if np.any(offs < begins) or np.any(offs + MSG_PREFIX > ends):
+        raise _CorruptError("a message offset lies outside its chunk")
+    head = Rows(buf, offs, 11).span(0, 11)  # opcode, length (8), channel id (2)
+    length = head[:, 1:9].copy().view("<u8").ravel().astype(np.int64)
+    chan = head[:, 9:11].copy().view("<u2").ravel()
+    if np.any(head[:, 0] != OP_MESSAGE) or np.any(chan != channel) or np.any(length < 22):
+        raise _CorruptError("a message record does not match its index")
+    size = length - 22
+    start = offs + MSG_PREFIX
+    if np.any(start + size > ends):
+        raise _CorruptError("a message runs past its chunk")
+    if np.all(size == size[0]):
+        return [Rows(buf, start, int(size[0]))]
+    return [records[a : a + b] for a, b in zip(start.tolist(), size.tolist(), strict=True)]
+
+
+@dataclass(frozen=True)
+class Rows:
+    """Messages of one length ``size`` starting at byte offsets ``start`` of ``buf``."""
+
+    buf: np.ndarray
+    start: np.ndarray
+    size: int
+
+    def span(self, off: int, nbytes: int) -> np.ndarray:
+        """Bytes [off, off + nbytes) of every message, as an (n, nbytes) array: one fancy
+        index over a view of the buffer as overlapping ``nbytes``-wide items, so each message
+        is a single memcpy."""
+        items = np.ndarray((self.buf.size - nbytes + 1,), dtype=f"V{nbytes}", buffer=self.buf,
+                           strides=(1,))  # fmt: skip
+        return items[self.start + off].view(np.uint8).reshape(-1, nbytes)
+
+    @staticmethod
+    def of(mat: np.ndarray) -> Rows:
+        """Rows over a C-contiguous (n, L) byte matrix."""
+        n, size = mat.shape
+        return Rows(np.ascontiguousarray(mat).ravel(), np.arange(n, dtype=np.int64) * size, size)
+
+
+def _decode(parts: list[Rows | bytes], imu: bool) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Stamps and fields of one stream from its gathered data."""
+    rows = [r for r in parts if isinstance(r, Rows)]
+    if len(rows) == len(parts) and len({r.size for r in rows}) <= 1:
+        if not rows:
+            return _empty(imu)
+        r = (
+            rows[0]
+            if len(rows) == 1
+            else Rows(rows[0].buf, np.concatenate([x.start for x in rows]), rows[0].size)
+        )
+        if all(x.buf is r.buf for x in rows):
+            fast = _decode_rows(r, imu)
+            if fast is not None:
+                return fast
+    msgs = [bytes(x.buf[a : a + x.size]) for x in rows for a in x.start.tolist()]
+    msgs += [m for m in parts if isinstance(m, bytes)]
+    return _decode_each(msgs, imu)
+
+
+def _empty(imu: bool) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    st = np.zeros(0, dtype=np.int64)
+    if imu:
+        return st, {"accel": np.zeros((0, 3)), "cov0": np.zeros(0)}
+    return st, {k: np.zeros((0, 0)) for k in ("position", "velocity", "effort")}
+
+
+def _values(mat: np.ndarray, off: int, dtype: str, n: int) -> np.ndarray:
+    """``n`` values of ``dtype`` at byte ``off`` of every row of a byte matrix."""
+    size = np.dtype(dtype).itemsize
+    if n == 0:
+        return np.zeros((mat.shape[0], 0), dtype=dtype)
+    return np.ascontiguousarray(mat[:, off : off + n * size]).view(dtype).reshape(-1, n)
+
+
+def _decode_rows(r: Rows, imu: bool) -> tuple[np.ndarray, dict[str, np.ndarray]] | None:
+    """Column-wise decode of messages that share one layout; None if they do not: every byte
+    outside the stamp and the doubles (frame, names, counts) must equal the first message's."""
+    mat = r.span(0, r.size)
+    first = mat[0]
+    var = np.zeros(r.size, dtype=bool)
+    var[4:12] = True  # the stamp
+    spans = [(cdr.imu_doubles_offset(first.tobytes()), cdr.IMU_DOUBLES)] if imu else list(
+        cdr.joint_state_fields(first.tobytes()))  # fmt: skip
+    for off, n in spans:
+        var[off : off + 8 * n] = True
+    const = np.concatenate(([0], (~var).astype(np.int8), [0]))
+    starts, stops = np.flatnonzero(np.diff(const) == 1), np.flatnonzero(np.diff(const) == -1)
+    for a, b in zip(starts.tolist(), stops.tolist(), strict=True):  # the constant runs
+        if np.any(mat[:, a:b] != first[a:b]):
+            return None  # frames, names or lengths differ: decode one by one
+    stamps = _values(mat, 4, "<i4", 1).ravel().astype(np.int64) * 1_000_000_000
+    stamps += _values(mat, 8, "<u4", 1).ravel()
+    if imu:
+        a0 = spans[0][0] + 8 * cdr.IMU_LINEAR_ACCEL  # linear_acceleration xyz, cov[0]: adjacent
+        d = _values(mat, a0, "<f8", 4)
+        return stamps, {"accel": d[:, :3].copy(), "cov0": d[:, 3].copy()}
+    keys = ("position", "velocity", "effort")
+    return stamps, {k: _values(mat, off, "<f8", n) for k, (off, n) in zip(keys, spans, strict=True)}
+
+
+def _decode_each(rows: list[bytes], imu: bool) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Message-by-message decode (streams whose messages differ in shape)."""
+    if imu:
+        dec = [cdr.decode_imu(b) for b in rows]
+        a0 = cdr.IMU_LINEAR_ACCEL
+        return np.array([d[0] for d in dec], dtype=np.int64), {
+            "accel": np.array([d[2][a0 : a0 + 3] for d in dec]).reshape(-1, 3),
+            "cov0": np.array([d[2][a0 + 3] for d in dec]),
+        }
+    js = [cdr.decode_joint_state(b) for b in rows]
+    return np.array([m.stamp_ns for m in js], dtype=np.int64), {
+        "position": _stack([m.position for m in js]),
+        "velocity": _stack([m.velocity for m in js]),
+        "effort": _stack([m.effort for m in js]),
+    }
+
+
+def _stack(rows: list[tuple[float, ...]]) -> np.ndarray:
+    width = max((len(r) for r in rows), default=0)
+    out = np.full((len(rows), width), np.nan)
+    for i, r in enumerate(rows):
+        out[i, : len(r)] = r
+    return out

@@ -1,0 +1,2 @@
+"""The ``vbench`` command: the composition root. It may import every floor; nothing imports it.
+"""

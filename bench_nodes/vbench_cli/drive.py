@@ -1,0 +1,402 @@
+"""``vbench drive make|identify|iterate``: drive files, FRF identification and drive iteration.
+
+The logic lives in pure modules: :mod:`vbench_core.drive` (files, resampling, pre-flight),
+:mod:`vbench_core.drive_signals` (sweeps, noise), :mod:`analysis.frf` (H1, inverse) and
+:mod:`analysis.drive_iteration` (the update and the stop rule). This module reads arguments,
+plays drives (offline through the simulator, or as real ``vbench run --drive`` runs) and writes
+the outputs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from vbench_core.errors import ConfigError, VbenchError
+
+EXIT_NOT_CONVERGED = 1
+PSD_BAND_HZ = (0.5, 15.0)
+"""Band of the target/response PSD comparison (Hz)."""
+PSD_SEG_S = 8.0
+"""Welch segment of that comparison (s): 0.125 Hz lines, 15 segments on a 64 s record."""
+
+
+def register(sub: Any) -> None:
+    """Add the ``drive`` command group."""
+    d = sub.add_parser("drive", help="drive files: make, identify the bench, iterate a target")
+    dsub = d.add_subparsers(dest="drive_command", required=True, parser_class=type(d))
+    mk = dsub.add_parser("make", help="write a sweep or noise drive file (t_s,w_m,w_dot_mps)")
+    msub = mk.add_subparsers(dest="make_kind", required=True, parser_class=type(d))
+    sw = msub.add_parser("sweep", help="log sine sweep, amplitude capped to the actuator")
+    sw.add_argument("--f-start-hz", type=float, required=True)
+    sw.add_argument("--f-stop-hz", type=float, required=True)
+    amp = sw.add_mutually_exclusive_group(required=True)
+    amp.add_argument("--displacement-m", type=float, help="constant displacement amplitude")
+    amp.add_argument("--velocity-mps", type=float, help="constant velocity amplitude")
+    amp.add_argument("--accel-mps2", type=float, help="constant acceleration amplitude")
+    sw.add_argument("--fade-s", type=float, default=1.0, help="fade in and out (s)")
+    no = msub.add_parser("noise", help="band-limited noise for identification")
+    no.add_argument("--kind", dest="noise_kind", choices=("multisine", "pink"), default="multisine")
+    no.add_argument("--band-lo-hz", type=float, required=True)
+    no.add_argument("--band-hi-hz", type=float, required=True)
+    no.add_argument("--rms-m", type=float, required=True, help="displacement RMS (m)")
+    no.add_argument(
+        "--slope",
+        type=float,
+        default=0.0,
+        help="multisine: displacement PSD ~ f^-slope (0 flat, 2 road-like)",
+    )
+    no.add_argument("--seed", type=int, default=1)
+    for p in (sw, no):
+        p.add_argument("--duration-s", type=float, required=True)
+        p.add_argument("--fs", type=int, default=1000, help="sample rate (Hz)")
+        p.add_argument("--envelope", type=Path, help="envelope YAML (default: shipped)")
+        p.add_argument("--out", type=Path, required=True, help="drive file to write")
+        p.set_defaults(func=cmd_make)
+    idf = dsub.add_parser("identify", help="H1 FRF (with coherence) from noise runs")
+    idf.add_argument(
+        "runs", nargs="+", type=Path, help="bags, or 'vbench simulate --out' CSVs of drive runs"
+    )
+    idf.add_argument("--response", required=True, help="accel, deflection or tyre_load")
+    idf.add_argument("--seg-s", type=float, default=10.0, help="Welch segment (s)")
+    idf.add_argument("--out", type=Path, required=True, help="FRF file (.npz)")
+    idf.add_argument("--json", action="store_true")
+    idf.set_defaults(func=cmd_identify)
+    it = dsub.add_parser("iterate", help="find the drive that reproduces a target response")
+    it.add_argument("--target", type=Path, required=True, help="CSV: t_s and one channel")
+    it.add_argument("--frf", type=Path, required=True, help="FRF from 'vbench drive identify'")
+    it.add_argument("--suspension", required=True, help="shipped name or YAML path")
+    it.add_argument("--iterations", type=int, default=6)
+    it.add_argument("--out", type=Path, required=True, help="folder for the outputs (new)")
+    it.add_argument("--gain", type=float, default=0.8, help="update gain g in (0, 1]")
+    it.add_argument("--first-gain", type=float, default=0.8,
+                    help="scale of drive 0, the inverse-FRF drive, in (0, 1] (default 0.8)")
+    it.add_argument("--goal", type=float, default=0.02, help="relative RMS error to stop at")
+    it.add_argument("--band-lo-hz", type=float, default=0.3, help="inverse band low edge")
+    it.add_argument("--band-hi-hz", type=float, default=20.0, help="inverse band high edge")
+    it.add_argument("--reg", type=float, default=1e-3, help="Tikhonov share of max |H|^2")
+    it.add_argument("--offline", action="store_true", help="rehearse with the simulator")
+    it.add_argument("--hardware", action="store_true", help="play on the real bench")
+    it.add_argument("--seed", type=int, default=1, help="sensor noise seed (simulation)")
+    it.add_argument("--fs", type=int, default=1000, help="bench sample rate (Hz)")
+    it.add_argument("--envelope", type=Path, help="envelope YAML (default: shipped)")
+    it.add_argument("--safety", type=Path, help="safety limits YAML (default: shipped)")
+    it.add_argument("--ramp-in-s", type=float, default=2.0)
+    it.add_argument("--ramp-out-s", type=float, default=2.0)
+    it.add_argument("--json", action="store_true", help="machine-readable result on stdout")
+    it.set_defaults(func=cmd_iterate)
+
+
+def _new_file(path: Path) -> None:
+    if path.exists():
+        raise VbenchError(f"'{path}' exists; refusing to overwrite it")
+    if not path.parent.is_dir():
+        raise ConfigError(f"directory '{path.parent}' does not exist")
+
+
+def cmd_make(args: argparse.Namespace) -> int:
+    """``vbench drive make sweep|noise``: the file, refused if it fails pre-flight."""
+    from vbench_core import drive_signals as sig
+    from vbench_core.drive import make_drive, require_drive, write_drive
+    from vbench_core.envelope import load_envelope
+
+    _new_file(args.out)
+    env = load_envelope(args.envelope)
+    if args.make_kind == "sweep":
+        asked = {"displacement": args.displacement_m, "velocity": args.velocity_mps,
+                 "acceleration": args.accel_mps2}  # fmt: skip
+        q, a = next((q, a) for q, a in asked.items() if a is not None)
+        w, wd = sig.log_sweep(args.f_start_hz, args.f_stop_hz, args.duration_s, args.fs, a, q,
+                              env, args.fade_s)  # fmt: skip
+        what = f"log sweep {args.f_start_hz:g}-{args.f_stop_hz:g} Hz, {q} amplitude {a:g}"
+    else:
+        if args.seed < 0:
+            raise ConfigError(f"--seed must be >= 0, got {args.seed}")
+        band = (args.band_lo_hz, args.band_hi_hz, args.duration_s, args.fs, args.rms_m, args.seed)
+        w, wd = (sig.multisine(*band, slope=args.slope) if args.noise_kind == "multisine"
+                 else sig.pink_noise(*band))  # fmt: skip
+        what = f"{args.noise_kind} {args.band_lo_hz:g}-{args.band_hi_hz:g} Hz, RMS {args.rms_m:g} m"
+    pre = require_drive(make_drive(w, wd, args.fs, what), env)
+    write_drive(args.out, w, wd, args.fs)
+    print(f"wrote {args.out}: {w.size} samples at {args.fs} Hz ({what}); peak stroke "
+          f"{pre.peak_stroke_m * 1e3:.1f} mm, velocity {pre.peak_velocity_mps:.3f} m/s")
+    return 0
+
+
+def _csv_record(path: Path, channel: str) -> Any:
+    """A ``vbench simulate --out`` CSV (or any CSV with t_s, w_m and the channel's column)."""
+    from analysis.frf import CHANNELS, Record, channel_name
+    from vbench_core.drive import read_columns, sample_rate
+
+    cols = read_columns(path, "run")
+    col = CHANNELS[channel_name(channel)][0]
+    for c in ("t_s", "w_m", col):
+        if c not in cols:
+            raise ConfigError(f"run file '{path}': no column '{c}'")
+    fs = sample_rate(cols["t_s"], f"run file '{path}'")
+    if abs(fs - round(fs)) > 1e-6 * fs:
+        raise ConfigError(f"run file '{path}': sample rate {fs:g} Hz is not an integer")
+    return Record(round(fs), cols["w_m"], cols[col], str(path))
+
+
+def load_records(paths: list[Path], channel: str) -> list[Any]:
+    """Records of bags (their run segments) or of simulate CSVs."""
+    from analysis.frf import record_from_bag
+
+    return [_csv_record(p, channel) if p.suffix == ".csv" else record_from_bag(p, channel)[0]
+            for p in paths]  # fmt: skip
+
+
+def cmd_identify(args: argparse.Namespace) -> int:
+    """``vbench drive identify``."""
+    from analysis.frf import channel_name, identify, save_frf
+
+    _new_file(args.out)
+    frf = identify(load_records(args.runs, args.response), channel_name(args.response), args.seg_s)
+    save_frf(frf, args.out)
+    good = frf.f_hz[frf.coherence > 0.9]
+    rep = {"frf": str(args.out), "channel": frf.channel, "unit": frf.unit, "fs_hz": frf.fs_hz,
+           "n_segments": frf.n_segments, "runs": [str(p) for p in args.runs],
+           "coherence_above_0.9_hz": [float(good.min()), float(good.max())] if good.size
+           else []}  # fmt: skip
+    if args.json:
+        print(json.dumps(rep, indent=2))
+    else:
+        span = rep["coherence_above_0.9_hz"]
+        where = f"{span[0]:g}-{span[1]:g} Hz" if span else "nowhere"
+        print(f"wrote {args.out}: H1 setpoint -> {frf.channel} {frf.unit}, {frf.n_segments} "
+              f"segments from {len(args.runs)} run(s); coherence > 0.9 within {where}")  # fmt: skip
+    return 0
+
+
+def read_target(path: Path, fs_hz: int) -> tuple[str, np.ndarray]:
+    """A target file: ``t_s`` and one column named for its channel; resampled to ``fs_hz``.
+
+    Returns:
+        ``(channel, samples)``.
+    """
+    from analysis.frf import channel_name
+    from vbench_core.drive import read_columns, resample, sample_rate
+
+    cols = read_columns(path, "target")
+    others = [c for c in cols if c != "t_s"]
+    if "t_s" not in cols or len(others) != 1:
+        raise ConfigError(f"target file '{path}': expected t_s and one channel column, got "
+                          f"{', '.join(cols)}")  # fmt: skip
+    src = f"target file '{path}'"
+    channel = channel_name(others[0])
+    y = resample(cols[others[0]], sample_rate(cols["t_s"], src), fs_hz, src)
+    if not np.all(np.isfinite(y)):
+        raise ConfigError(f"{src}: non-finite values")
+    return channel, y
+
+
+class OfflineBench:
+    """The simulator as the bench (``--offline``): a drive's played response, from sensors."""
+
+    def __init__(self, args: argparse.Namespace) -> None:
+        from vbench_physics.sensors import load_sensors
+        from vbench_physics.suspension import load_suspension
+        from vbench_physics.vehicle import load_actuator, load_vehicle
+
+        self.veh = load_vehicle()
+        self.act = load_actuator()
+        self.sen = load_sensors()
+        self.susp = load_suspension(args.suspension)
+        self.susp.bind(self.veh)
+        self.args = args
+
+    def play(self, drive: Any, channel: str) -> np.ndarray:
+        """The channel over the run segment (the drive's samples)."""
+        from analysis.frf import channel_from_sensors
+        from vbench_core.playback import played, ramp_samples
+        from vbench_physics.model import simulate
+
+        a = self.args
+        w, wd, _ = played(drive, a.ramp_in_s, a.ramp_out_s)
+        r = simulate(self.veh, self.susp, w, wd, a.fs, self.act, self.sen, a.seed)
+        rd = r.sensors
+        y = channel_from_sensors(channel, rd.accel_mps2[:, 2], rd.wire_m, rd.rod_m, a.fs,
+                                 self.veh.tyre_stiffness_n_per_m,
+                                 self.veh.tyre_damping_n_s_per_m)  # fmt: skip
+        m_in = ramp_samples(a.ramp_in_s, a.fs)
+        return y[m_in : m_in + drive.n_samples]
+
+
+def _ros_play(args: argparse.Namespace, drive_file: Path, k: int, channel: str) -> tuple[Any, str]:
+    """One real ``vbench run --drive``; returns (response over the run segment, bag)."""
+    from analysis.frf import record_from_bag
+
+    bags = args.out / "bags"
+    cmd = [str(Path(sys.executable).with_name("vbench")), "run", "--suspension", args.suspension,
+           "--drive", str(drive_file), "--out", str(bags), "--name", f"iteration_{k}",
+           "--seed", str(args.seed), "--fs", str(args.fs), "--ramp-in-s", str(args.ramp_in_s),
+           "--ramp-out-s", str(args.ramp_out_s), "--json"]  # fmt: skip
+    if args.envelope:
+        cmd += ["--envelope", str(args.envelope)]
+    if args.safety:
+        cmd += ["--safety", str(args.safety)]
+    if args.hardware:
+        cmd.append("--hardware")
+    r = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ))
+    if r.returncode != 0:
+        try:
+            s = json.loads(r.stdout)
+            tail = f"{s.get('outcome', '?')} ({s.get('outcome_reason', '')})"
+        except ValueError:
+            tail = (r.stderr.strip().splitlines() or ["no output"])[-1]
+        raise VbenchError(f"iteration {k}: vbench run exited {r.returncode}: {tail}")
+    bag = bags / f"iteration_{k}"
+    return record_from_bag(bag, channel, whole=False)[0].response, str(bag)
+
+
+def cmd_iterate(args: argparse.Namespace) -> int:
+    """``vbench drive iterate``: play, compare, correct; see analysis.drive_iteration."""
+    import shutil
+
+    from analysis.drive_iteration import Iteration, Settings
+    from analysis.frf import load_frf
+    from vbench_core.drive import load_drive, require_drive, write_drive
+    from vbench_core.envelope import load_envelope
+    from vbench_core.errors import PreflightError
+    from vbench_core.safety import load_limits
+
+    if args.offline and args.hardware:
+        raise ConfigError("--offline and --hardware exclude each other")
+    if args.seed < 0:
+        raise ConfigError(f"--seed must be >= 0, got {args.seed}")
+    channel, target = read_target(args.target, args.fs)
+    frf = load_frf(args.frf)
+    if frf.channel != channel:
+        raise ConfigError(f"the FRF is to {frf.channel}, the target is {channel}")
+    settings = Settings(args.gain, (args.band_lo_hz, args.band_hi_hz), args.reg,
+                        args.iterations, args.goal, args.first_gain)  # fmt: skip
+    it = Iteration(target, args.fs, frf, settings)
+    env = load_envelope(args.envelope)
+    limits = load_limits(args.safety)
+    bench = OfflineBench(args) if args.offline else None
+    if args.out.exists():
+        raise VbenchError(f"'{args.out}' exists; refusing to overwrite it")
+    args.out.mkdir(parents=True)
+    it.first_drive()
+    rows: list[dict[str, Any]] = []
+    responses: list[np.ndarray] = []
+    k = 0
+    while True:
+        path = write_drive(args.out / f"drive_{k}.csv", it.displacement(k), it.velocity(k),
+                           args.fs)  # fmt: skip
+        drive = load_drive(path, args.fs)  # the file, as the road node will read it
+        try:
+            require_drive(drive, env, args.ramp_in_s, args.ramp_out_s, limits)
+        except PreflightError as exc:
+            it.stop_reason = f"drive {k} refused: {exc}"
+            break
+        if bench is not None:
+            y, bag = bench.play(drive, channel), ""
+        else:
+            try:
+                y, bag = _ros_play(args, path, k, channel)
+            except VbenchError as exc:  # a run that did not complete: stop, keep the best
+                it.stop_reason = str(exc)
+                break
+        responses.append(y)
+        more = it.update(y)
+        rows.append({"rms_error": it.errors[-1], "drive": str(path), "bag": bag,
+                     "sha256": drive.sha256})  # fmt: skip
+        if not args.json:
+            print(f"iteration {k}: relative RMS error {it.errors[-1]:.4f}", file=sys.stderr)
+        if not more:
+            break
+        k += 1
+    if not it.errors:
+        raise VbenchError(it.stop_reason)
+    best = it.best
+    shutil.copyfile(rows[best]["drive"], args.out / "best_drive.csv")
+    rep = _report(args, it, channel, target, responses[best], rows)
+    if args.json:
+        print(json.dumps(rep, indent=2))
+    else:
+        print(f"{len(rows)} iteration(s); best {best}: relative RMS error "
+              f"{rep['final_rms_error']:.4f}; PSD within {rep['psd_max_abs_db']:.2f} dB over "
+              f"{PSD_BAND_HZ[0]:g}-{PSD_BAND_HZ[1]:g} Hz; {it.stop_reason}")  # fmt: skip
+        print(f"report: {rep['report']}")
+    return 0 if rep["converged"] else EXIT_NOT_CONVERGED
+
+
+def _report(args: argparse.Namespace, it: Any, channel: str, target: np.ndarray,
+            best_y: np.ndarray, rows: list[dict[str, Any]]) -> dict[str, Any]:  # fmt: skip
+    """Write errors.csv, report.md and the overlay figures; return the JSON summary."""
+    from analysis.drive_iteration import rel_rms_error
+    from analysis.frf import CHANNELS
+    from analysis.spectra import psd
+
+    fs = args.fs
+    f, p_t = psd(target, fs, PSD_SEG_S)
+    _, p_y = psd(best_y, fs, PSD_SEG_S)
+    sel = (f >= PSD_BAND_HZ[0]) & (f <= PSD_BAND_HZ[1])
+    db = 10.0 * np.log10(p_y[sel] / p_t[sel])
+    i_db = int(np.argmax(np.abs(db)))
+    best = it.best
+    final = rel_rms_error(target, best_y)
+    (args.out / "errors.csv").write_text(
+        "iteration,rms_error\n" + "".join(f"{i},{e:.6f}\n" for i, e in enumerate(it.errors))
+    )
+    fig = _figures(args.out, target, best_y, fs, f, p_t, p_y, channel)
+    unit = CHANNELS[channel][1]
+    md = [f"# Drive iteration: {args.suspension}, target {args.target.name} ({channel}, {unit})",
+          "", f"Mode: {'offline (simulator)' if args.offline else 'vbench run --drive'}; "
+          f"gain {args.gain:g}; inverse band {args.band_lo_hz:g}-{args.band_hi_hz:g} Hz; "
+          f"regularisation {args.reg:g}; FRF {args.frf}.", "",
+          "| iteration | relative RMS error |", "|---|---|",
+          *[f"| {i}{' (best)' if i == best else ''} | {e:.4f} |" for i, e in enumerate(it.errors)],
+          "", f"Stopped: {it.stop_reason}.", "",
+          f"PSD of the response against the target over {PSD_BAND_HZ[0]:g}-{PSD_BAND_HZ[1]:g} "
+          f"Hz: within {abs(db[i_db]):.2f} dB (largest at {f[sel][i_db]:.3g} Hz).", "",
+          f"![overlay]({fig.name})", ""]  # fmt: skip
+    report = args.out / "report.md"
+    report.write_text("\n".join(md))
+    return {
+        "target": str(args.target), "channel": channel, "suspension": args.suspension,
+        "mode": "offline" if args.offline else ("hardware" if args.hardware else "ros"),
+        "iterations": rows, "best_iteration": best, "best_drive": str(args.out / "best_drive.csv"),
+        "final_rms_error": final, "converged": final <= args.goal,
+        "stop_reason": it.stop_reason, "psd_max_abs_db": float(abs(db[i_db])),
+        "psd_band_hz": list(PSD_BAND_HZ), "report": str(report),
+    }  # fmt: skip
+
+
+def _figures(out: Path, target: np.ndarray, y: np.ndarray, fs: int, f: np.ndarray,
+             p_t: np.ndarray, p_y: np.ndarray, channel: str) -> Path:  # fmt: skip
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from analysis.frf import CHANNELS
+
+    unit = CHANNELS[channel][1]
+    t = np.arange(target.size) / fs
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 7))
+    ax1.plot(t, target - target.mean(), lw=0.7, label="target")
+    ax1.plot(t, y - y.mean(), lw=0.7, alpha=0.8, label="response (best drive)")
+    ax1.set(xlabel="t (s)", ylabel=f"{channel} ({unit})", title="time history")
+    ax1.legend(loc="upper right")
+    sel = (f > 0) & (f <= 30)
+    ax2.semilogy(f[sel], p_t[sel], label="target")
+    ax2.semilogy(f[sel], p_y[sel], label="response (best drive)", alpha=0.8)
+    for edge in PSD_BAND_HZ:
+        ax2.axvline(edge, color="grey", lw=0.5)
+    ax2.set(xlabel="f (Hz)", ylabel=f"PSD ({unit})^2/Hz", title="PSD")
+    ax2.legend(loc="upper right")
+    fig.tight_layout()
+    path = out / "overlay.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -1,0 +1,73 @@
+"""``vbench``: the user's entry point. Subcommands register themselves from small modules.
+
+Every error a user can cause prints one line on stderr and exits with code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from typing import NoReturn
+
+from vbench_core.errors import VbenchError
+
+EXIT_BAD_INPUT = 2
+EXIT_BROKEN_PIPE = 141  # as a shell reports a process ended by SIGPIPE (128 + 13)
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """An ArgumentParser whose usage errors are one line and exit code 2."""
+
+    def error(self, message: str) -> NoReturn:
+        """Print ``vbench <cmd>: error: message`` and exit 2."""
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The full parser with every subcommand."""
+    from vbench_cli import bench, compare, drive, optimise, replay, road, run, simulate, view
+
+    parser = OneLineParser(
+        prog="vbench", description="vbench: quarter-car suspension test bench on ROS 2 Jazzy"
+    )
+    # the version every bag records as `software` in its run metadata
+    parser.add_argument("--version", action="version", version=f"vbench {run.git_describe()}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
+    road.register(sub)
+    simulate.register(sub)
+    run.register(sub)
+    compare.register(sub)
+    optimise.register(sub)
+    view.register(sub)
+    replay.register(sub)
+    drive.register(sub)
+    bench.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the CLI; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        rc = int(args.func(args) or 0)
+        sys.stdout.flush()  # a reader that went away shows here, not in Python's exit
+        return rc
+    except VbenchError as exc:
+        print(f"vbench: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except BrokenPipeError:  # the reader of our output went away (``| head``): say nothing
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
+    except OSError as exc:  # a path given that cannot be made or written (a file as --out, ...)
+        where = f": '{exc.filename}'" if exc.filename else ""
+        print(f"vbench: error: {exc.strerror or exc}{where}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("vbench: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

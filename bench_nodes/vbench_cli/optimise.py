@@ -1,0 +1,334 @@
+"""``vbench optimise``: multi-objective design runs (analysis.design.nsga2).
+
+``vbench optimise suspension`` optimises the hydro-pneumatic strut over Table 3 on class D at 40
+km/h (analysis.design.suspension_opt), clusters the front, picks the section 3.2.2 compromise,
+rounds it to Table 7's manufacturable grid and writes, into ``--out``: ``front.csv``,
+``front.png``, ``clusters.csv``, ``chosen.yaml`` (a suspension file for ``vbench simulate
+--suspension``) and ``resume.npz`` (the checkpoint, rewritten after every generation; ``--resume``
+continues it). Existing output files are never overwritten (the checkpoint being resumed is the one
+exception).
+
+``vbench optimise bench-zdt`` runs ``analysis/bench/bench_zdt.py`` (the ZDT benchmark), if present.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from vbench_core.errors import ConfigError, VbenchError
+
+OUTPUTS = ("front.csv", "front.png", "clusters.csv", "chosen.yaml")
+CHECKPOINT = "resume.npz"
+BENCH_ZDT = Path(__file__).resolve().parents[3] / "analysis" / "bench" / "bench_zdt.py"
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``optimise`` command group (``suspension``, ``bench-zdt``)."""
+    opt = sub.add_parser("optimise", help="multi-objective optimisation (NSGA-II)")
+    osub = opt.add_subparsers(dest="problem", required=True, parser_class=type(opt),
+                              metavar="{suspension,bench-zdt}")  # fmt: skip
+    p = osub.add_parser("suspension", help="hydro-pneumatic strut, Table 3 on class D, 40 km/h")
+    p.add_argument("--pop", type=int, default=200, help="population size (default 200)")
+    p.add_argument("--generations", type=int, default=200, help="generations (default 200)")
+    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument("--seed", type=int, default=1, help="optimiser seed (default 1)")
+    p.add_argument("--algorithm", choices=("improved", "nsga2"), default="improved",
+                   help="improved NSGA-II of section 2.4 (default) or classic NSGA-II")  # fmt: skip
+    p.add_argument("--survival", choices=("pruning", "crowding"), default="pruning",
+                   help="cut of the last front: pruning (default) or the paper's one-pass "
+                        "crowding")  # fmt: skip
+    p.add_argument("--roads", type=int, metavar="N",
+                   help="road realisations per speed (seeds from the first configured one, "
+                        "default 101, upwards; default 2)")  # fmt: skip
+    p.add_argument(
+        "--speeds-kmh",
+        metavar="LIST",
+        help="comma-separated speeds (km/h) every design drives at (default: the study's 40)",
+    )
+    p.add_argument("--sprung-mass-kg", metavar="LIST",
+                   help="comma-separated sprung masses (kg) a wheel carries, full to empty "
+                        "tank (default: the vehicle's 2400)")  # fmt: skip
+    where = p.add_mutually_exclusive_group()
+    where.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help="evaluate on a local Dask cluster of N worker processes",
+    )
+    where.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="evaluate on a running Dask cluster (e.g. tcp://host:8786)",
+    )
+    p.add_argument("--resume", type=Path, metavar="FILE", help="continue from a resume.npz")
+    p.add_argument("--config", type=Path, metavar="YAML",
+                   help="problem overrides: bounds, wall_margin_mm, road (see "
+                        "analysis.design.suspension_opt.load_problem_spec)")  # fmt: skip
+    p.add_argument("--k", type=int, default=3, help="K-means clusters (default 3, section 3.2.2)")
+    p.add_argument("--priority", choices=("balanced", "comfort"), default="balanced",
+                   help="compromise rule: cluster nearest the ideal acceleration/deflection "
+                        "(default) or the lowest-acceleration cluster")  # fmt: skip
+    p.set_defaults(func=cmd_suspension)
+    # prefix "+": every argument, --help included, is bench_zdt.py's own
+    z = osub.add_parser("bench-zdt", add_help=False, prefix_chars="+",
+                        help="ZDT benchmark of the optimiser (its own arguments)")  # fmt: skip
+    z.add_argument("args", nargs="*", help="passed to analysis/bench/bench_zdt.py")
+    z.set_defaults(func=cmd_bench_zdt)
+
+
+def cmd_bench_zdt(args: argparse.Namespace) -> int:
+    """Run ``analysis/bench/bench_zdt.py``'s ``main`` with the remaining arguments."""
+    if not BENCH_ZDT.exists():
+        raise VbenchError(f"bench-zdt is not available ('{BENCH_ZDT}' does not exist)")
+    try:  # by its package name, so that its process pool can pickle its functions
+        mod = importlib.import_module("analysis.bench.bench_zdt")
+    except ImportError as exc:
+        raise VbenchError(f"bench-zdt is not available: {exc}") from None
+    main = getattr(mod, "main", None)
+    if main is None:
+        raise VbenchError(f"bench-zdt is not available ('{BENCH_ZDT}' has no main())")
+    return int(main(list(args.args), prog="vbench optimise bench-zdt") or 0)
+
+
+def _check_args(args: argparse.Namespace) -> None:
+    if args.pop < 4:
+        raise ConfigError(f"--pop must be >= 4 (a population to sort and select), got {args.pop}")
+    if args.generations < 0:
+        raise ConfigError(f"--generations must be >= 0, got {args.generations}")
+    if args.seed < 0:
+        raise ConfigError(f"--seed must be >= 0, got {args.seed}")
+    if args.k < 1:
+        raise ConfigError(f"--k must be >= 1, got {args.k}")
+    if args.roads is not None and args.roads < 1:
+        raise ConfigError(f"--roads must be >= 1, got {args.roads}")
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError(f"--workers must be >= 1, got {args.workers}")
+    if args.resume is not None and not args.resume.is_file():
+        raise ConfigError(f"resume file '{args.resume}' not found")
+    out: Path = args.out
+    if out.exists() and not out.is_dir():
+        raise VbenchError(f"'{out}' exists and is not a folder")
+    taken = [n for n in OUTPUTS if (out / n).exists()]
+    ckpt = out / CHECKPOINT
+    if ckpt.exists() and not (args.resume is not None and _same(args.resume, ckpt)):
+        taken.append(CHECKPOINT)
+    if taken:
+        raise VbenchError(f"'{out / taken[0]}' exists; refusing to overwrite it")
+
+
+def _number_list(text: str, flag: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if not values or not all(np.isfinite(v) and v > 0 for v in values):
+        raise ConfigError(f"{flag} must be a comma-separated list of numbers > 0, got '{text}'")
+    return values
+
+
+def problem_spec(args: argparse.Namespace) -> Any:
+    """The problem of ``--config`` (or the default), with ``--roads``, ``--speeds-kmh`` and
+    ``--sprung-mass-kg`` applied."""
+    from analysis.design import suspension_opt as so
+
+    spec = so.load_problem_spec(args.config) if args.config else so.ProblemSpec()
+    road = spec.road
+    if args.roads is not None:
+        road = replace(road, seeds=tuple(range(road.seeds[0], road.seeds[0] + args.roads)))
+    if args.speeds_kmh is not None:
+        road = replace(road, speeds_kmh=_number_list(args.speeds_kmh, "--speeds-kmh"))
+    spec = replace(spec, road=road)
+    if args.sprung_mass_kg is not None:
+        spec = replace(spec, sprung_masses_kg=_number_list(args.sprung_mass_kg, "--sprung-mass-kg"))
+    so.check_spec(spec, "command line")
+    return spec
+
+
+@contextmanager
+def _evaluator(args: argparse.Namespace) -> Iterator[Any]:
+    """In-process evaluation (None), or a Dask evaluator for --workers / --scheduler."""
+    if args.workers is None and args.scheduler is None:
+        yield None
+        return
+    from analysis.design import dask_eval
+
+    if args.workers is not None:
+        cluster = dask_eval.local_cluster(args.workers)
+    else:
+        cluster = dask_eval.connect(args.scheduler)
+    with cluster as client:
+        yield dask_eval.DaskEvaluator(client)
+
+
+def _same(a: Path, b: Path) -> bool:
+    try:
+        return a.resolve() == b.resolve()
+    except OSError:
+        return False
+
+
+def cmd_suspension(args: argparse.Namespace) -> int:
+    """Optimise, cluster, choose, round, write; one progress line per generation."""
+    from analysis.design import nsga2
+    from analysis.design import suspension_opt as so
+
+    _check_args(args)
+    spec = problem_spec(args)
+    t0 = time.perf_counter()
+    problem = so.SuspensionProblem(spec)
+    nproblem = so.as_nsga2_problem(problem)
+    if args.resume is not None:  # refuse a foreign checkpoint before creating the folder
+        saved = nsga2.Result.load(args.resume)
+        why = None
+        if saved.problem != nproblem.name:
+            why = f"it is a run of problem {saved.problem!r}, not {nproblem.name!r} (this set-up)"
+        elif saved.algorithm != args.algorithm:
+            why = f"it is a run of algorithm {saved.algorithm!r}, not {args.algorithm!r}"
+        elif saved.pop_size != args.pop:
+            why = f"it has population {saved.pop_size}, not --pop {args.pop}"
+        elif saved.survival != args.survival:
+            why = f"it is a run with survival {saved.survival!r}, not {args.survival!r}"
+        if why:
+            raise nsga2.OptimisationError(f"Cannot resume from '{args.resume}': {why}")
+    args.out.mkdir(parents=True, exist_ok=True)
+    ckpt = args.out / CHECKPOINT
+    ref_f = problem.reference_F
+    r = spec.road
+    masses = spec.sprung_masses_kg or (problem.vehicle.sprung_mass_kg,)
+    where = (
+        f"{args.workers} local Dask worker(s)" if args.workers
+        else f"Dask at {args.scheduler}" if args.scheduler else "in-process"
+    )  # fmt: skip
+    print(
+        f"suspension: {len(r.seeds)} road(s) {r.road_class} at "
+        f"{', '.join(f'{v:g}' for v in r.speeds_kmh)} km/h, sprung mass "
+        f"{', '.join(f'{m:g}' for m in masses)} kg, {r.duration_s:g} s at {r.fs_hz} Hz "
+        f"(seeds {', '.join(map(str, r.seeds))}), {args.algorithm} ({args.survival}), "
+        f"pop {args.pop}, {args.generations} generations, {where}; "
+        f"hp_original: {_fmt_f(ref_f)}",
+        flush=True,
+    )
+
+    def progress(res: nsga2.Result) -> None:
+        _save_atomic(res, ckpt)
+        hv = so.normalised_hypervolume(res.F, res.G, ref_f)
+        n_feas = int(np.sum(np.all(res.G <= 0.0, axis=1)))
+        evals = int(res.history.evaluations[-1])
+        print(
+            f"gen {res.generation:4d}/{res.generations}  evals {evals:6d}  HV {hv:.5f}"
+            f"  front {res.n_front:3d}  feasible {n_feas}/{len(res.F)}"
+            f"  {time.perf_counter() - t0:7.1f} s",
+            flush=True,
+        )
+
+    try:
+        with _evaluator(args) as evaluator:
+            res = nsga2.minimize(
+                nproblem,
+                algorithm=args.algorithm,
+                pop_size=args.pop,
+                generations=args.generations,
+                seed=args.seed,
+                pc=0.9,
+                pm=0.1,
+                callback=progress,
+                evaluator=evaluator,
+                resume=args.resume,
+                survival=args.survival,
+            )
+    except ValueError as exc:
+        if isinstance(exc, VbenchError):
+            raise
+        raise ConfigError(str(exc)) from None
+    _save_atomic(res, ckpt)  # also when no generation ran (0, or resumed at its end)
+    summary = finish(problem, res, args.out, args.k, args.seed, args.priority)
+    print(summary)
+    print(f"wrote {', '.join(OUTPUTS)} and {CHECKPOINT} to {args.out}/ "
+          f"({time.perf_counter() - t0:.1f} s)")  # fmt: skip
+    return 0
+
+
+def _save_atomic(res: Any, path: Path) -> None:
+    tmp = path.with_name(path.name + ".part")
+    res.save(tmp)
+    tmp.replace(path)
+
+
+def _fmt_f(f: np.ndarray) -> str:
+    return f"a {f[0]:.4f} m/s^2, defl {f[1] * 1e3:.2f} mm, tyre {f[2]:.1f} N"
+
+
+def finish(problem: Any, res: Any, out: Path, k: int, seed: int, priority: str = "balanced") -> str:
+    """Cluster the final front, choose, round, write the four outputs; returns a summary."""
+    from analysis.design import suspension_opt as so
+
+    feas = np.all(res.G <= 0.0, axis=1)
+    if not feas.any():
+        raise VbenchError("no feasible design in the final population; nothing to choose")
+    X, _ = res.front()
+    X = np.unique(X, axis=0)
+    ev = problem.evaluate(X)  # common random numbers: the same F as in the run
+    F = ev.F
+    ref_f = problem.reference_F
+    k_eff = min(k, len(F))
+    Fn = so.normalise(F)
+    cl = so.kmeans(Fn, k_eff, seed)
+    tyre_limit = (1.0 + so.TYRE_TOLERANCE) * ref_f[2]
+    comp = so.compromise(F, cl.labels, cl.centres, Fn, tyre_limit, priority)
+    x_best = X[comp.index]
+    corners = so.grid_corners(x_best, problem.spec.bounds)
+    ev_c = problem.evaluate(corners)
+    pick = so.best_grid_corner(corners, ev_c.F, ev_c.G, F, tyre_limit)
+    if pick is None:  # no feasible corner: the nearest grid point, reported as infeasible
+        x_round = so.round_design(x_best, problem.spec.bounds, problem.spec.wall_margin_mm)
+    else:
+        x_round = corners[pick]
+    ev_r = problem.evaluate(x_round[None, :])
+    so.write_front_csv(out / "front.csv", X, F, ev.peak_deflection_m, cl.labels)
+    so.write_clusters_csv(out / "clusters.csv", cl, comp, X, F, ref_f)
+    so.plot_front(out / "front.png", F, cl.labels, ref_f, comp.index, ev_r.F[0])
+    rel, rel_r = F[comp.index] / ref_f, ev_r.F[0] / ref_f
+    header = "\n".join([
+        "Hydro-pneumatic strut chosen by `vbench optimise suspension` "
+        "(analysis.design.suspension_opt):",
+        f"cluster {comp.cluster} of {k_eff} (K-means on the normalised front, '{priority}' "
+        "compromise), the member nearest its centre,",
+        "rounded to Table 7's grid (V0 0.5 L, d2 and d1 5 mm, dz and dj 0.5 mm): of its "
+        f"{len(corners)} neighbouring grid corners, the best feasible by the same rule.",
+        "Front point: " + ", ".join(f"{n} {v:.4g}" for n, v in
+                                    zip(so.VARIABLES, x_best, strict=True)),
+        "On the optimisation roads, relative to hp_original: front point "
+        + "/".join(f"{v:.3f}" for v in rel) + ", rounded " + "/".join(f"{v:.3f}" for v in rel_r)
+        + " (accel/deflection/tyre load);",
+        "rounded design feasible: " + ("yes" if np.all(ev_r.G <= 0.0) else "NO")
+        + f"; peak deflection {ev_r.peak_deflection_m[0] * 1e3:.1f} mm.",
+        f"Problem {so.as_nsga2_problem(problem).name}, {res.algorithm}, pop {res.pop_size}, "
+        f"{res.generation} generations.",
+    ])  # fmt: skip
+    text = so.design_yaml(x_round, problem.base, header)
+    with (out / "chosen.yaml").open("x") as fh:
+        fh.write(text)
+    lines = [f"front: {len(F)} designs; clusters (mean objectives / hp_original):"]
+    for j in range(k_eff):
+        mark = "  <- chosen" if j == comp.cluster else ("" if comp.admissible[j] else "  (tyre)")
+        lines.append(
+            f"  {j}: {int((cl.labels == j).sum()):3d} designs  "
+            + "/".join(f"{v:.3f}" for v in comp.centre_objectives[j] / ref_f)
+            + mark
+        )
+    lines.append("chosen: " + ", ".join(f"{n} {v:.4g}" for n, v in
+                                        zip(so.VARIABLES, x_best, strict=True))
+                 + " -> rounded " + ", ".join(f"{v:g}" for v in x_round))  # fmt: skip
+    lines.append("relative to hp_original (accel/deflection/tyre): front point "
+                 + "/".join(f"{v:.3f}" for v in rel) + ", rounded "
+                 + "/".join(f"{v:.3f}" for v in rel_r))  # fmt: skip
+    return "\n".join(lines)

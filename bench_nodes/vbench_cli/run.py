@@ -1,0 +1,567 @@
+"""``vbench run``, ``vbench campaign`` and ``vbench bag recover``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from vbench_cli.road import add_road_args, refuse_road_with_drive, spec_from_args
+from vbench_core import contract, envelope, iso8608
+from vbench_core.errors import ConfigError, VbenchError
+from vbench_core.yamlconfig import read_yaml, validate
+
+EXIT_BAD_INPUT = 2
+
+
+def register(sub: Any) -> None:
+    """Add the ``run``, ``campaign`` and ``bag`` commands."""
+    r = sub.add_parser("run", help="run the bench: drive the actuator, watch limits, record")
+    _run_command_args(r)
+    r.set_defaults(func=cmd_run)
+    c = sub.add_parser("campaign", help="run every run of a campaign YAML in turn")
+    c.add_argument("campaign", type=Path, help="campaign YAML (see ros_ws/campaigns/)")
+    c.add_argument("--out", type=Path, default=Path("bags"), help="folder for the campaign")
+    _run_args(c)
+    c.set_defaults(func=cmd_campaign)
+    b = sub.add_parser("bag", help="bag tools")
+    bsub = b.add_subparsers(dest="bag_command", required=True, parser_class=type(b))
+    rec = bsub.add_parser("recover", help="check a bag and repair it after a crash or damage")
+    rec.add_argument("bag", type=Path,
+                     help="a bag folder (metadata.yaml and its .mcap files) or one .mcap file")
+    rec.add_argument("--json", action="store_true",
+                     help="print the verdict as JSON: kept and lost per topic, problems, files")
+    rec.set_defaults(func=cmd_recover)
+
+
+def _run_command_args(r: argparse.ArgumentParser) -> None:
+    """The arguments of ``vbench run``."""
+    r.add_argument("--suspension", required=True, help="shipped name or YAML path")
+    r.add_argument("--out", type=Path, default=Path("bags"), help="folder for the bag")
+    r.add_argument("--name", help="bag name (default: suspension, road and time)")
+    r.add_argument("--drive", type=Path, help="play this drive file (t_s,w_m[,w_dot_mps]) "
+                   "instead of a generated road")  # fmt: skip
+    _run_args(r)
+    add_road_args(r, required=False)
+
+
+def run_parser(prog: str = "vbench run") -> argparse.ArgumentParser:
+    """A parser of ``vbench run``'s arguments alone (``bench check --move`` plays its motion
+    as a run)."""
+    p = argparse.ArgumentParser(prog=prog)
+    _run_command_args(p)
+    return p
+
+
+def _run_args(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("bench")
+    g.add_argument("--hardware", action="store_true", help="drive the real bench (no sim)")
+    g.add_argument("--realtime", action="store_true", help="pace by the 1 kHz sample clock")
+    g.add_argument("--flow-window", type=int, default=None,
+                   help="accelerated lockstep: samples ahead of the safety check, which bounds "
+                        f"the trip latency (default {contract.SAFETY_GATE_SAMPLES})")  # fmt: skip
+    g.add_argument("--domain-id", type=int, metavar="N",
+                   help="ROS domain of the run (required with --hardware unless ROS_DOMAIN_ID "
+                        "is set)")  # fmt: skip
+    g.add_argument("--network", action="store_true",
+                   help="simulated run: discover over the network (default: localhost only, "
+                        "so a rehearsal can never reach a real bench)")  # fmt: skip
+    g.add_argument("--lead-s", type=float, default=contract.SETPOINT_LEAD_S,
+                   help="hardware: setpoints are stamped this far ahead of the bench's clock "
+                        "and played by stamp (s, default %(default)s)")  # fmt: skip
+    g.add_argument("--safety", type=Path, help="safety limits YAML (default: shipped)")
+    g.add_argument("--vehicle", type=Path, help="vehicle YAML (simulation)")
+    g.add_argument("--actuator-config", type=Path, help="actuator YAML (simulation)")
+    g.add_argument("--sensors", type=Path, help="sensors YAML (simulation)")
+    g.add_argument("--json", action="store_true", help="machine-readable summary on stdout")
+    g.add_argument("--rerun", nargs="?", const="rerun+http://127.0.0.1:9876/proxy", metavar="URL",
+                   help="stream the run, decimated, to a Rerun viewer (default: start or reuse "
+                        "one on localhost)")  # fmt: skip
+    g.add_argument("--rerun-bind", default="127.0.0.1", metavar="ADDR",
+                   help="address the viewer that --rerun starts listens on (default "
+                        "%(default)s: localhost only; 0.0.0.0 lets the network watch)")  # fmt: skip
+    g.add_argument("--rerun-save", type=Path, metavar="FILE.rrd",
+                   help="write the live Rerun stream to an .rrd instead")  # fmt: skip
+
+
+def git_describe() -> str:
+    """The software version: ``git describe --always --dirty`` of this checkout."""
+    try:
+        out = subprocess.run(["git", "describe", "--always", "--dirty", "--tags"],
+                             capture_output=True, text=True, timeout=10,
+                             cwd=Path(__file__).resolve().parents[3])  # fmt: skip
+        return out.stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def prepare(args: argparse.Namespace, suspension: str, bag: Path, spec: Any) -> Any:
+    """Validate everything and build the RunSpec (raises before any process starts)."""
+    from bench_nodes.runner import RunSpec
+    from vbench_core.envelope import load_envelope, require
+    from vbench_core.playback import ramp_samples
+    from vbench_core.road import generate
+    from vbench_core.safety import load_limits
+    from vbench_physics.sensors import load_sensors
+    from vbench_physics.suspension import load_suspension
+    from vbench_physics.vehicle import load_actuator, load_vehicle
+
+    if bag.exists():
+        raise VbenchError(f"bag '{bag}' exists; refusing to overwrite it")
+    flow_window = contract.SAFETY_GATE_SAMPLES if args.flow_window is None else args.flow_window
+    if flow_window < contract.SAFETY_ACK_EVERY:
+        # the road waits for the supervisor's answers, which come every SAFETY_ACK_EVERY
+        # samples: a smaller window waits for an answer that never comes (a 5 s trip)
+        raise ConfigError(f"--flow-window must be >= {contract.SAFETY_ACK_EVERY} (the safety "
+                          f"supervisor answers every {contract.SAFETY_ACK_EVERY} samples), "
+                          f"got {flow_window}")  # fmt: skip
+    if not 0.05 <= args.lead_s <= 5.0:
+        raise ConfigError(f"--lead-s must be in [0.05, 5] s, got {args.lead_s:g}")
+    veh = load_vehicle(args.vehicle)
+    act = load_actuator(args.actuator_config)
+    sen = load_sensors(args.sensors)
+    susp = load_suspension(suspension)
+    susp.bind(veh)
+    load_limits(args.safety)
+    env = load_envelope(args.envelope)
+    if spec is None:  # a drive file (vbench_core.drive) stands for the road
+        return _prepare_drive(args, suspension, bag, env, veh, act, sen, susp, flow_window)
+    prof = generate(spec, args.fs, args.seed)
+    require(prof, env, args.ramp_in_s, args.ramp_out_s)
+    m_in = ramp_samples(args.ramp_in_s, args.fs)
+    m_out = ramp_samples(args.ramp_out_s, args.fs)
+    run_info = _run_info(args, susp, veh, act, sen, prof, {
+        "road": spec.label(),
+        "road_class": spec.road_class or "",
+        "gd_n0_m3": repr(spec.gd_n0_m3),
+        "speed_kmh": repr(spec.speed_mps * 3.6),
+        "duration_s": repr(spec.duration_s),
+        "seed": str(args.seed),
+        "method": spec.method,
+        "highpass_hz": repr(spec.highpass_hz or 0.0),
+        "band_cpm": f"{spec.n_lo!r}-{spec.n_hi!r}",
+    })  # fmt: skip
+    road_params = {
+        "road_class": spec.road_class or "",
+        "gd_n0_m3": spec.gd_n0_m3 if not spec.road_class else 0.0,
+        "waviness": spec.waviness,
+        "speed_kmh": spec.speed_mps * 3.6,
+        "duration_s": spec.duration_s,
+        "seed": args.seed,
+        "method": spec.method,
+        "fs_hz": args.fs,
+        "highpass_hz": spec.highpass_hz or 0.0,
+        "band_lo_cpm": spec.n_lo,  # the road node rebuilds this very road from them
+        "band_hi_cpm": spec.n_hi,
+        "ramp_in_s": args.ramp_in_s,
+        "ramp_out_s": args.ramp_out_s,
+    }
+    return RunSpec(
+        bag=bag, suspension=suspension, road_params=road_params, run_info=run_info,
+        hardware=args.hardware, realtime=args.realtime, flow_window=flow_window,
+        lead_s=args.lead_s,
+        safety_file=str(args.safety or ""), vehicle_file=str(args.vehicle or ""),
+        actuator_file=str(args.actuator_config or ""), sensors_file=str(args.sensors or ""),
+        envelope_file=str(args.envelope or ""), total_samples=m_in + prof.n_samples + m_out,
+        rerun=_rerun_params(args, susp.name, veh, sen),
+    )  # fmt: skip
+
+
+def _run_info(args: argparse.Namespace, susp: Any, veh: Any, act: Any, sen: Any, profile: Any,
+              source: dict[str, str]) -> dict[str, str]:  # fmt: skip
+    """The run metadata (a string map) of a run of ``profile`` (a road or a drive, described by
+    ``source``): configs as played, samples, tyre, software, mode, the predicted pressures and
+    limits of the suspension, the ROS domain."""
+    from vbench_core.playback import ramp_samples
+
+    lim = predicted_limits(profile, args, veh, act, susp)
+    info = {
+        "suspension": susp.name,
+        "suspension_type": susp.type,
+        "suspension_yaml": susp.source_text,
+        "vehicle_yaml": veh.source_text,
+        "actuator_yaml": act.source_text,
+        "sensors_yaml": sen.source_text,
+        "envelope_yaml": Path(args.envelope).read_text()
+        if args.envelope
+        else envelope.DEFAULT_ENVELOPE.read_text(),
+        **source,
+        "fs_hz": str(args.fs),
+        "ramp_in_samples": str(ramp_samples(args.ramp_in_s, args.fs)),
+        "ramp_out_samples": str(ramp_samples(args.ramp_out_s, args.fs)),
+        "run_samples": str(profile.n_samples),
+        "tyre_stiffness_n_per_m": repr(veh.tyre_stiffness_n_per_m),
+        "tyre_damping_n_s_per_m": repr(veh.tyre_damping_n_s_per_m),
+        "software": git_describe(),
+        "start_time": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "start_ns": str(time.time_ns()),
+        "mode": "hardware"
+        if args.hardware
+        else ("sim realtime" if args.realtime else "sim accelerated lockstep"),
+        **{k: json.dumps(v) for k, v in lim.items()},
+        "limits_source": "model prediction (the bench measures no chamber pressure)"
+        if args.hardware
+        else "the simulated bench's kernel on the played setpoints (the run's own physics)",
+        **network_info(),
+    }
+    if args.hardware:
+        info["setpoint_lead_s"] = repr(args.lead_s)
+    return info
+
+
+def predicted_limits(prof: Any, args: argparse.Namespace, veh: Any, act: Any, susp: Any) -> dict:
+    """The suspension's pressures and limits (``vbench simulate --json``'s keys) over the
+    setpoints this run will play, from the simulated bench's own kernel."""
+    from vbench_core.playback import played
+    from vbench_physics import limits
+    from vbench_physics.model import simulate
+
+    w, wd, _ = played(prof, args.ramp_in_s, args.ramp_out_s)
+    r = simulate(veh, susp, w, wd, args.fs, act)
+    rep = limits.from_trace(susp, veh, r.aux).as_dict()
+    return {k: rep[k] for k in LIMIT_KEYS}
+
+
+LIMIT_KEYS = ("static_pressure_pa", "max_pressure_pa", "min_pressure_pa", "limits_violated")
+
+
+def _prepare_drive(args: argparse.Namespace, suspension: str, bag: Path, env: Any, veh: Any,
+                   act: Any, sen: Any, susp: Any, flow_window: int) -> Any:  # fmt: skip
+    """The RunSpec of a drive-file run: the file is pre-flighted here and named, with its
+    SHA-256, in the run metadata; the road node reads it (and checks the SHA) itself."""
+    from bench_nodes.runner import RunSpec
+    from vbench_core.drive import load_drive, require_drive
+    from vbench_core.playback import ramp_samples
+    from vbench_core.safety import load_limits
+
+    drive = load_drive(args.drive, args.fs)
+    require_drive(drive, env, args.ramp_in_s, args.ramp_out_s, load_limits(args.safety))
+    m_in = ramp_samples(args.ramp_in_s, args.fs)
+    m_out = ramp_samples(args.ramp_out_s, args.fs)
+    path = str(Path(args.drive).resolve())
+    run_info = _run_info(args, susp, veh, act, sen, drive, {
+        "road": drive.label(), "drive_file": path, "drive_sha256": drive.sha256,
+        "drive_file_fs_hz": repr(drive.file_fs_hz), "seed": str(args.seed),
+    })  # fmt: skip
+    road_params = {"drive_file": path, "drive_sha256": drive.sha256, "seed": args.seed,
+                   "fs_hz": args.fs, "ramp_in_s": args.ramp_in_s,
+                   "ramp_out_s": args.ramp_out_s}  # fmt: skip
+    return RunSpec(
+        bag=bag, suspension=suspension, road_params=road_params, run_info=run_info,
+        hardware=args.hardware, realtime=args.realtime, flow_window=flow_window,
+        lead_s=args.lead_s, safety_file=str(args.safety or ""),
+        vehicle_file=str(args.vehicle or ""),
+        actuator_file=str(args.actuator_config or ""), sensors_file=str(args.sensors or ""),
+        envelope_file=str(args.envelope or ""), total_samples=m_in + drive.n_samples + m_out,
+        rerun=_rerun_params(args, susp.name, veh, sen),
+    )  # fmt: skip
+
+
+def configure_network(args: argparse.Namespace) -> str:
+    """Set this process's (and so its children's) ROS domain and discovery range; returns the
+    line to print. Raises before any participant exists.
+
+    A simulated run discovers on localhost only unless ``--network``; the real bench
+    (``--hardware``) needs an explicit domain and pacing by the sample clock, and keeps the
+    operator's discovery range.
+    """
+    hardware = getattr(args, "hardware", False)
+    if hardware and not args.realtime:
+        raise ConfigError("--hardware runs on the bench's sample clock only: add --realtime "
+                          "(an accelerated or flow-windowed run cannot drive a real "
+                          "actuator)")  # fmt: skip
+    if hardware and args.flow_window is not None:
+        raise ConfigError("--hardware takes no --flow-window: the real bench is never "
+                          "flow-windowed")  # fmt: skip
+    if hardware and args.network:
+        raise ConfigError("--network is for simulated runs; with --hardware set "
+                          "ROS_AUTOMATIC_DISCOVERY_RANGE yourself")  # fmt: skip
+    if args.domain_id is not None:
+        if not 0 <= args.domain_id <= 232:
+            raise ConfigError(f"--domain-id must be in 0..232, got {args.domain_id}")
+        os.environ["ROS_DOMAIN_ID"] = str(args.domain_id)
+    elif hardware and not os.environ.get("ROS_DOMAIN_ID"):
+        raise ConfigError("--hardware needs an explicit ROS domain: --domain-id N or "
+                          "ROS_DOMAIN_ID")  # fmt: skip
+    if not hardware:
+        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "SUBNET" if args.network else "LOCALHOST"
+    info = network_info()
+    line = (f"ROS domain {info['ros_domain_id']}, discovery "
+            f"{info['ros_discovery_range']}")  # fmt: skip
+    if args.network and not hardware:
+        line += " (--network: this run can reach, and be reached by, the lab network)"
+    return line
+
+
+def network_info() -> dict[str, str]:
+    """The ROS domain and discovery range this process's participants use."""
+    return {
+        "ros_domain_id": os.environ.get("ROS_DOMAIN_ID") or "0",
+        # Jazzy's default when the variable is unset is SUBNET (REP 2009)
+        "ros_discovery_range": os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE") or "SUBNET",
+    }
+
+
+def _rerun_params(args: argparse.Namespace, name: str, veh: Any, sen: Any) -> dict | None:
+    """The live bridge's parameters, or None; starts (or reuses) a local viewer when asked."""
+    if args.rerun is None and args.rerun_save is None:
+        return None
+    params = {"name": name, "wire_offset_m": sen.wire_offset_m, "rod_offset_m": sen.rod_offset_m,
+              "tyre_stiffness_n_per_m": veh.tyre_stiffness_n_per_m}  # fmt: skip
+    if args.rerun_save is not None:
+        if args.rerun_save.exists():
+            raise VbenchError(f"'{args.rerun_save}' exists; refusing to overwrite it")
+        return {**params, "save": str(args.rerun_save.resolve())}
+    if args.rerun == "rerun+http://127.0.0.1:9876/proxy":
+        from analysis.rerun_view import spawn_viewer, viewer_executable
+
+        # a ViewerError (no display) is one line, exit 2
+        spawn_viewer(viewer_executable(), bind=args.rerun_bind)
+    return {**params, "url": args.rerun}
+
+
+def _bag_name(suspension: str, spec: Any, seed: int) -> str:
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    road = spec.road_class or "custom"
+    return f"{Path(suspension).stem}_{road}_{spec.speed_mps * 3.6:g}kmh_s{seed}_{stamp}"
+
+
+def run_one(args: argparse.Namespace, run_spec: Any, quiet: bool = False) -> dict[str, Any]:
+    """Execute a prepared run and add the indicators read back from its bag."""
+    from bench_nodes.runner import execute, progress_line
+
+    tty = sys.stderr.isatty()
+    last = [0.0]
+
+    def show(pr: Any) -> None:
+        if quiet or args.json:
+            return
+        now = time.monotonic()
+        if tty:
+            print("\r" + progress_line(pr), end="", file=sys.stderr, flush=True)
+        elif now - last[0] > 5.0:
+            print(progress_line(pr), file=sys.stderr, flush=True)
+            last[0] = now
+
+    summary = execute(run_spec, show)
+    if tty and not args.json and not quiet:
+        print(file=sys.stderr)
+    summary.update(bag_metrics(run_spec.bag))
+    # the pace of the road itself, first sample to last (startup and shutdown excluded)
+    play_s = summary.get("play_s") or summary["road_wall_s"]
+    summary["speedup"] = (run_spec.total_samples / 1000.0) / max(play_s, 1e-9)
+    return summary
+
+
+def bag_metrics(bag: Path) -> dict[str, Any]:
+    """The run summary's indicators read back from the run's bag, with ``findings``: its
+    messages left off the run's sample grid (``vbench_core.samplegrid``); or, for a bag that
+    gives none, ``metrics_error`` (one line)."""
+    from analysis.recorded import from_bag
+    from vbench_bag.reader import load
+
+    try:
+        rec = from_bag(load(bag))
+    except (VbenchError, ValueError) as exc:  # ValueError: a run shorter than the settle time
+        return {"metrics_error": str(exc)}
+    return {**rec.metrics.as_dict(), "findings": rec.findings}
+
+
+def print_summary(s: dict[str, Any]) -> None:
+    """The one-screen summary of a run."""
+    print(f"bag        {s['bag']}")
+    print(
+        f"outcome    {s['outcome'].upper()}"
+        + (f" ({s['outcome_reason']})" if s.get("outcome_reason") else "")
+    )
+    pub = s.get("published", {})
+    for topic, t in s.get("topics", {}).items():
+        print(
+            f"  {topic:<30} received {t['received']:>8} of {pub.get(topic)!s:>8}  gaps {t['gaps']}"
+        )
+    for p in s.get("problems", []):
+        print(f"  problem: {p}")
+    if s.get("findings"):
+        from vbench_core.samplegrid import describe
+
+        print(f"warning: not used in the metrics: {describe(s['findings'])}")
+    if "metrics_error" in s:
+        print(f"no metrics: {s['metrics_error']}")
+    if "rms_accel_mps2" in s:
+        print(f"RMS sprung acceleration   {s['rms_accel_mps2']:.4f} m/s^2")
+        print(f"RMS suspension deflection {s['rms_deflection_m'] * 1e3:.3f} mm")
+        print(f"RMS tyre dynamic load     {s['rms_tire_load_n']:.1f} N")
+    print(
+        f"wall time  {s['wall_s']:.1f} s (road {s['road_wall_s']:.1f} s, "
+        f"{s['speedup']:.2f}x real time)"
+    )
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """``vbench run``."""
+    from bench_nodes.runner import EXIT
+
+    refuse_road_with_drive(args)
+    spec = None if args.drive else spec_from_args(args)
+    net = configure_network(args)  # before any ROS participant exists
+    default = (f"{Path(args.suspension).stem}_{args.drive.stem}_{time.strftime('%Y%m%d-%H%M%S')}"
+               if spec is None else _bag_name(args.suspension, spec, args.seed))  # fmt: skip
+    bag = args.out / (args.name or default)
+    plan = prepare(args, args.suspension, bag, spec)
+    args.out.mkdir(parents=True, exist_ok=True)  # once everything is valid: a refusal leaves none
+    if not args.json:
+        print(net, file=sys.stderr)  # once everything is valid: a refusal stays one line
+    summary = run_one(args, plan)
+    if args.json:
+        json.dump(summary, sys.stdout, indent=2)
+        print()
+    else:
+        print_summary(summary)
+    return EXIT.get(summary["outcome"], 5)
+
+
+CAMPAIGN_SCHEMA = {
+    "name": (),
+    "road_class": tuple(iso8608.CLASSES),
+    "speed_kmh": (0.1, 200.0),
+    "duration_s": (0.1, 1e5),
+    "highpass_hz": (0.0, 100.0),
+    "method": ("spectral", "filtered"),
+    "seed": (0.0, 2**31),
+    "repeats": (1.0, 1000.0),
+    "settle_s": (0.0, 3600.0),
+    "suspensions": (),
+}
+
+
+def load_campaign(path: Path) -> dict[str, Any]:
+    """Load and validate a campaign YAML.
+
+    A campaign plays either a generated road (``road_class``, ``speed_kmh``, ``duration_s``, ...)
+    or a drive file (``drive``: a path, relative to the campaign file unless absolute).
+    """
+    data, _ = read_yaml(path, "campaign")
+    if not isinstance(data, dict):
+        raise ConfigError(f"campaign file '{path}': expected a mapping")
+    susp = data.get("suspensions")
+    name = data.get("name")
+    if not isinstance(susp, list) or not susp or not all(isinstance(s, str) for s in susp):
+        raise ConfigError(f"campaign file '{path}': key 'suspensions' must be a list of names")
+    if not isinstance(name, str) or not name or "/" in name:
+        raise ConfigError(f"campaign file '{path}': key 'name' must be a plain name")
+    drive = data.get("drive")
+    rest = {k: v for k, v in data.items() if k not in ("suspensions", "name", "drive")}
+    if drive is not None:
+        if not isinstance(drive, str) or not drive:
+            raise ConfigError(f"campaign file '{path}': key 'drive' must be a file path")
+        road = sorted(set(rest) & set(ROAD_KEYS))
+        if road:
+            raise ConfigError(f"campaign file '{path}': key '{road[0]}' does not apply to a "
+                              "drive file")  # fmt: skip
+        schema = {k: v for k, v in CAMPAIGN_SCHEMA.items() if k in ("seed", "repeats", "settle_s")}
+        vals = validate(rest, schema, str(path), "campaign",
+                        optional={"repeats": 1.0, "settle_s": 2.0, "seed": 1.0})  # fmt: skip
+        drive_path = Path(drive) if Path(drive).is_absolute() else path.parent / drive
+        return {"name": name, "suspensions": susp, "drive": str(drive_path), **vals}
+    schema = {k: v for k, v in CAMPAIGN_SCHEMA.items() if k not in ("suspensions", "name")}
+    vals = validate(rest, schema, str(path), "campaign",
+                    optional={"highpass_hz": 0.0, "method": "spectral", "repeats": 1.0,
+                              "settle_s": 2.0, "seed": 1.0})  # fmt: skip
+    return {"name": name, "suspensions": susp, **vals}
+
+
+ROAD_KEYS = ("road_class", "speed_kmh", "duration_s", "highpass_hz", "method")
+
+
+def cmd_campaign(args: argparse.Namespace) -> int:
+    """``vbench campaign``: suspensions x repeats, each repeat on its own seed, shared by all
+    the suspensions of that repeat (common random numbers)."""
+    from bench_nodes.runner import EXIT
+    from vbench_core.road import make_spec
+
+    camp = load_campaign(args.campaign)
+    net = configure_network(args)
+    folder = args.out / camp["name"]
+    if folder.exists():
+        raise VbenchError(f"campaign folder '{folder}' exists; refusing to overwrite it")
+    plans = []
+    for r in range(int(camp["repeats"])):
+        seed = int(camp["seed"]) + r
+        for s in camp["suspensions"]:
+            name = f"{Path(s).stem}_r{r + 1}" if camp["repeats"] > 1 else Path(s).stem
+            if "drive" in camp:  # the drive file stands for the road
+                ns = argparse.Namespace(**vars(args), drive=Path(camp["drive"]), seed=seed,
+                                        fs=1000, envelope=None, ramp_in_s=2.0,
+                                        ramp_out_s=2.0)  # fmt: skip
+                plans.append((ns, prepare(ns, s, folder / name, None)))
+                continue
+            ns = argparse.Namespace(**vars(args), road_class=camp["road_class"], gd_n0=None,
+                                    waviness=2.0, speed_kmh=camp["speed_kmh"],
+                                    duration_s=camp["duration_s"], seed=seed,
+                                    method=camp["method"], highpass_hz=camp["highpass_hz"] or None,
+                                    band_lo=iso8608.BAND_CPM[0], band_hi=iso8608.BAND_CPM[1],
+                                    fs=1000, envelope=None, ramp_in_s=2.0,
+                                    ramp_out_s=2.0)  # fmt: skip
+            spec = make_spec(road_class=ns.road_class, speed_kmh=ns.speed_kmh,
+                             duration_s=ns.duration_s, method=ns.method,
+                             highpass_hz=ns.highpass_hz)  # fmt: skip
+            plans.append((ns, prepare(ns, s, folder / name, spec)))
+    folder.mkdir(parents=True)
+    if not args.json:
+        print(net, file=sys.stderr)
+    results = []
+    worst = 0
+    for i, (ns, plan) in enumerate(plans):
+        if i and camp["settle_s"]:
+            time.sleep(camp["settle_s"])  # the suspension comes to rest between runs
+        if not args.json:
+            print(
+                f"run {i + 1}/{len(plans)}: {plan.suspension} seed {ns.seed} -> {plan.bag}",
+                file=sys.stderr,
+            )
+        s = run_one(ns, plan)
+        results.append(s)
+        worst = max(worst, EXIT.get(s["outcome"], 5))
+        if not args.json:
+            print_summary(s)
+    (folder / "campaign.json").write_text(json.dumps(
+        {"campaign": camp, "runs": [{k: v for k, v in r.items() if k != "topics"}
+                                    for r in results]}, indent=2))  # fmt: skip
+    if args.json:
+        json.dump(results, sys.stdout, indent=2)
+        print()
+    else:
+        print(f"campaign {camp['name']}: {len(results)} runs in {folder}")
+    return worst
+
+
+def cmd_recover(args: argparse.Namespace) -> int:
+    """``vbench bag recover``: exit 0 when the bag is intact or was repaired (the verdict says
+    what was lost), 2 when it cannot be recovered."""
+    from vbench_bag.recover import recover
+
+    res = recover(args.bag)
+    if args.json:
+        json.dump(res, sys.stdout, indent=2)
+        print()
+    elif res["intact"]:
+        print(f"{res['file']} is intact: nothing to recover (outcome {res['outcome']!r})")
+    elif not res["damaged_copy"]:  # the MCAP is whole; metadata.yaml was rebuilt
+        total = sum(res["messages"].values())
+        print(f"{res['file']} is intact ({total} messages, outcome {res['outcome']!r}); "
+              f"{res['problems'][-1]}")  # fmt: skip
+    else:
+        total = sum(res["messages"].values())
+        lost = sum(res["lost"].values())
+        unknown = f"; uncounted: {'; '.join(res['lost_unknown'])}" if res["lost_unknown"] else ""
+        print(f"recovered {total} messages into {res['file']}, lost {lost}{unknown} "
+              f"(damaged original kept as {res['damaged_copy']}); run constants: "
+              f"{res['run_constants']}")  # fmt: skip
+        for p in res["problems"]:
+            print(f"  {p}")
+    return 0

@@ -1,0 +1,3 @@
+"""The simulated bench's physics: the quarter-car, the suspensions and the sensors (numba).
+Imports the core only.
+"""

@@ -1,0 +1,99 @@
+"""Quarter-car vehicle and servo-actuator configs (YAML, validated on load)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from vbench_core.yamlconfig import read_yaml, validate
+from vbench_physics import kernel
+
+CONFIG_DIR = Path(__file__).with_name("config")
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """Masses (kg), tyre stiffness (N/m) and damping (N s/m), gravity (m/s^2)."""
+
+    sprung_mass_kg: float
+    unsprung_mass_kg: float
+    tyre_stiffness_n_per_m: float
+    tyre_damping_n_s_per_m: float
+    gravity_mps2: float
+    source_text: str = ""
+
+    @property
+    def static_tyre_load_n(self) -> float:
+        """Static tyre load (N)."""
+        return (self.sprung_mass_kg + self.unsprung_mass_kg) * self.gravity_mps2
+
+
+VEHICLE_SCHEMA = {
+    "sprung_mass_kg": (1.0, 1e5),
+    "unsprung_mass_kg": (0.1, 1e4),
+    "tyre_stiffness_n_per_m": (1e3, 1e8),
+    "tyre_damping_n_s_per_m": (0.0, 1e6),
+    "gravity_mps2": (9.7, 9.9),
+}
+
+
+@dataclass(frozen=True)
+class Actuator:
+    """Servo actuator: mode ideal|servo, bandwidth (Hz), damping ratio, limits (m, N), mass."""
+
+    mode: str
+    bandwidth_hz: float
+    damping_ratio: float
+    stroke_m: float
+    force_limit_n: float
+    platen_mass_kg: float
+    source_text: str = ""
+
+
+ACTUATOR_SCHEMA = {
+    "mode": ("servo", "ideal"),
+    "bandwidth_hz": (0.5, 1000.0),
+    "damping_ratio": (0.05, 5.0),
+    "stroke_m": (1e-3, 1.0),
+    "force_limit_n": (1.0, 1e7),
+    "platen_mass_kg": (0.1, 1e4),
+}
+
+
+def load_vehicle(path: str | Path | None = None) -> Vehicle:
+    """Load a vehicle YAML (default: the shipped Table 1 quarter car)."""
+    p = Path(path) if path else CONFIG_DIR / "vehicle.yaml"
+    data, text = read_yaml(p, "vehicle")
+    return Vehicle(**validate(data, VEHICLE_SCHEMA, str(p), "vehicle"), source_text=text)
+
+
+def load_actuator(path: str | Path | None = None, mode: str | None = None) -> Actuator:
+    """Load an actuator YAML (default: shipped); ``mode`` overrides its ``mode`` key."""
+    p = Path(path) if path else CONFIG_DIR / "actuator.yaml"
+    data, text = read_yaml(p, "actuator")
+    vals = validate(data, ACTUATOR_SCHEMA, str(p), "actuator")
+    if mode is not None:
+        vals = validate({**vals, "mode": mode}, ACTUATOR_SCHEMA, "--actuator", "actuator")
+    return Actuator(**vals, source_text=text)
+
+
+def pack(vehicle: Vehicle, actuator: Actuator) -> np.ndarray:
+    """The kernel's vehicle/actuator parameter vector."""
+    v = np.zeros(kernel.N_VEH)
+    v[kernel.V_MS] = vehicle.sprung_mass_kg
+    v[kernel.V_MU] = vehicle.unsprung_mass_kg
+    v[kernel.V_KT] = vehicle.tyre_stiffness_n_per_m
+    v[kernel.V_CT] = vehicle.tyre_damping_n_s_per_m
+    v[kernel.V_G] = vehicle.gravity_mps2
+    v[kernel.V_ACT] = 0.0 if actuator.mode == "ideal" else 1.0
+    v[kernel.V_WA] = 2.0 * np.pi * actuator.bandwidth_hz
+    v[kernel.V_ZA] = actuator.damping_ratio
+    v[kernel.V_STROKE] = actuator.stroke_m
+    v[kernel.V_FMAX] = actuator.force_limit_n
+    v[kernel.V_MP] = actuator.platen_mass_kg
+    v[kernel.V_IMS] = 1.0 / vehicle.sprung_mass_kg
+    v[kernel.V_IMU] = 1.0 / vehicle.unsprung_mass_kg
+    v[kernel.V_IMP] = 1.0 / actuator.platen_mass_kg
+    return v

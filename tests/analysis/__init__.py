@@ -1,0 +1,1 @@
+"""Tests of analysis and design (analysis)."""

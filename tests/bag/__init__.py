@@ -1,0 +1,1 @@
+"""Tests of the bag format (vbench_bag)."""

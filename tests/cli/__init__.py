@@ -1,0 +1,1 @@
+"""Tests of the vbench command (vbench_cli)."""

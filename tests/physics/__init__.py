@@ -1,0 +1,1 @@
+"""Tests of the simulated bench's physics (vbench_physics)."""
