@@ -82,8 +82,10 @@ def main(argv: list[str] | None = None) -> int:
         (bo, so), (bp, sp) = by["hp_original"], by["hp_optimised"]
         rb = bp["rms_accel_mps2"] / bo["rms_accel_mps2"]
         rs = sp["rms_accel_mps2"] / so["rms_accel_mps2"]
-        print(f"optimised/original RMS acceleration: bags {rb:.4f}, simulate {rs:.4f} "
-              f"({100 * (rb - rs) / rs:+.2f} %)")  # fmt: skip
+        print(
+            f"optimised/original RMS acceleration: bags {rb:.4f}, simulate {rs:.4f} "
+            f"({100 * (rb - rs) / rs:+.2f} %)"
+        )
     return 0
 
 

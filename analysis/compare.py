@@ -100,8 +100,9 @@ def summarise(path: str | Path, seg_s: float = 20.0) -> RunSummary:
     speed_kmh = float(run.get("speed_kmh", "nan"))
     a, wire, rod = rec.accel_z[win], rec.wire_m[win], rec.rod_m[win]
     sp_name = contract.ACTUATOR_SETPOINT.name
-    require_window(bag.path, "setpoint", sp_name, rec.road_m, rec.placements[sp_name],
-                   rec.window, rec.findings)  # fmt: skip
+    require_window(
+        bag.path, "setpoint", sp_name, rec.road_m, rec.placements[sp_name], rec.window, rec.findings
+    )
     w = rec.road_m[win]
     f_t = tyre_load_from_rod(rod, fs, kt, ct)
     wk = wk_weighted(_wk_record(bag, rec), fs)[win]  # filtered from the record's start
@@ -164,9 +165,11 @@ def _wk_record(bag: Bag, rec: RecordedRun) -> np.ndarray:
     bad = np.flatnonzero(~np.isfinite(acc))
     early = int(np.count_nonzero(bad < rec.window.stop))
     if early:
-        raise BagReadError(f"'{bag.path}': {contract.ACCELEROMETER.name}: {early} samples "
-                           "missing or NaN in the record before the analysis window ends (the "
-                           "Wk filter runs from its start)")  # fmt: skip
+        raise BagReadError(
+            f"'{bag.path}': {contract.ACCELEROMETER.name}: {early} samples "
+            "missing or NaN in the record before the analysis window ends (the "
+            "Wk filter runs from its start)"
+        )
     after = bad[bad >= rec.window.stop]
     return acc[: int(after[0]) if after.size else acc.size]
 
@@ -253,14 +256,21 @@ def compare(runs: list[RunSummary], baseline: str | None = None) -> Comparison:
     base = baseline or ("hp_original" if "hp_original" in order else order[0])
     if base not in order:
         raise VbenchError(f"baseline {base!r} is not among the runs ({', '.join(order)})")
-    stats = {s: {m.key: stat([r.values[m.key] for r in runs if r.suspension == s])
-                 for m in METRICS} for s in order}  # fmt: skip
-    change = {
-        s: {m.key: 100.0 * (stats[s][m.key].mean - stats[base][m.key].mean)
-            / stats[base][m.key].mean if stats[base][m.key].mean else math.nan
-            for m in METRICS}
+    stats = {
+        s: {m.key: stat([r.values[m.key] for r in runs if r.suspension == s]) for m in METRICS}
         for s in order
-    }  # fmt: skip
+    }
+    change = {
+        s: {
+            m.key: 100.0
+            * (stats[s][m.key].mean - stats[base][m.key].mean)
+            / stats[base][m.key].mean
+            if stats[base][m.key].mean
+            else math.nan
+            for m in METRICS
+        }
+        for s in order
+    }
     return Comparison(runs, order, base, stats, change)
 
 

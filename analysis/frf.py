@@ -112,8 +112,16 @@ def identify(records: list[Record], channel: str, seg_s: float = 10.0) -> Frf:
         sxy = pxy * n if sxy is None else sxy + pxy * n
         total += n
     h, coh = h1_coherence(sxx, syy, sxy)  # type: ignore[arg-type]
-    return Frf(channel_name(channel), f, np.nan_to_num(h), coh, fs, total, seg_s,
-               tuple(r.source for r in records))  # fmt: skip
+    return Frf(
+        channel_name(channel),
+        f,
+        np.nan_to_num(h),
+        coh,
+        fs,
+        total,
+        seg_s,
+        tuple(r.source for r in records),
+    )
 
 
 def save_frf(frf: Frf, path: str | Path) -> Path:
@@ -128,9 +136,17 @@ def save_frf(frf: Frf, path: str | Path) -> Path:
     if not p.parent.is_dir():
         raise ConfigError(f"directory '{p.parent}' does not exist")
     tmp = p.with_name(p.name + ".part.npz")
-    np.savez(tmp, channel=frf.channel, f_hz=frf.f_hz, h=frf.h, coherence=frf.coherence,
-             fs_hz=frf.fs_hz, n_segments=frf.n_segments, seg_s=frf.seg_s,
-             sources=np.array(frf.sources, dtype=str))  # fmt: skip
+    np.savez(
+        tmp,
+        channel=frf.channel,
+        f_hz=frf.f_hz,
+        h=frf.h,
+        coherence=frf.coherence,
+        fs_hz=frf.fs_hz,
+        n_segments=frf.n_segments,
+        seg_s=frf.seg_s,
+        sources=np.array(frf.sources, dtype=str),
+    )
     tmp.replace(p)
     return p
 
@@ -144,9 +160,16 @@ def load_frf(path: str | Path) -> Frf:
     p = Path(path)
     try:
         with np.load(p, allow_pickle=False) as z:
-            frf = Frf(str(z["channel"]), z["f_hz"].astype(float), z["h"].astype(complex),
-                      z["coherence"].astype(float), int(z["fs_hz"]), int(z["n_segments"]),
-                      float(z["seg_s"]), tuple(str(s) for s in z["sources"]))  # fmt: skip
+            frf = Frf(
+                str(z["channel"]),
+                z["f_hz"].astype(float),
+                z["h"].astype(complex),
+                z["coherence"].astype(float),
+                int(z["fs_hz"]),
+                int(z["n_segments"]),
+                float(z["seg_s"]),
+                tuple(str(s) for s in z["sources"]),
+            )
     except FileNotFoundError:
         raise ConfigError(f"FRF file '{p}' not found") from None
     except (OSError, ValueError, KeyError, EOFError) as exc:

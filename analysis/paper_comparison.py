@@ -66,8 +66,9 @@ def indicators(cfg: SuspensionConfig, speed_kmh: float, seeds: list[int]) -> Row
             win,
             -veh.tyre_stiffness_n_per_m * r.tyre_deflection_m,
         )
-        vals.append((m.rms_accel_mps2, m.rms_deflection_m, m.rms_tire_load_spring_n,
-                     m.rms_tire_load_n))  # fmt: skip
+        vals.append(
+            (m.rms_accel_mps2, m.rms_deflection_m, m.rms_tire_load_spring_n, m.rms_tire_load_n)
+        )
     return Row(*np.mean(np.array(vals), axis=0))
 
 
@@ -129,8 +130,9 @@ def statics_table(speed_kmh: float, seeds: list[int]) -> str:
         for d1 in (0.025, 0.035, 0.045):
             cfg = _variant("hp_original", statics=reading, piston_rod_diameter_m=d1)
             _, p, _ = cfg.bind(veh)
-            ps, _, ratio = hydropneumatic.static_state(cfg.values, veh.sprung_mass_kg,
-                                                       veh.gravity_mps2)  # fmt: skip
+            ps, _, ratio = hydropneumatic.static_state(
+                cfg.values, veh.sprung_mass_kg, veh.gravity_mps2
+            )
             _, _, ar = hydropneumatic.areas(cfg.values)
             k_strut = hydropneumatic.stiffness_eq3(cfg.values, veh, 0.0)
             h = 1e-6

@@ -73,10 +73,16 @@ def run_clock(bag: BagLike) -> SampleClock:
     except (KeyError, ValueError) as exc:
         raise BagReadError(f"'{bag.path}': run metadata lacks {exc}") from None
     ramp_max = MAX_RAMP_S * fs
-    if not (0 < fs <= NS and 0 <= m_in <= ramp_max and 0 <= m_out <= ramp_max
-            and 0 < n_run <= MAX_SAMPLES):  # fmt: skip
-        raise BagReadError(f"'{bag.path}': run metadata out of range (fs_hz {fs}, samples "
-                           f"{m_in} + {n_run} + {m_out})")  # fmt: skip
+    if not (
+        0 < fs <= NS
+        and 0 <= m_in <= ramp_max
+        and 0 <= m_out <= ramp_max
+        and 0 < n_run <= MAX_SAMPLES
+    ):
+        raise BagReadError(
+            f"'{bag.path}': run metadata out of range (fs_hz {fs}, samples "
+            f"{m_in} + {n_run} + {m_out})"
+        )
     sp = bag.stamps[contract.ACTUATOR_SETPOINT.name]
     if sp.size == 0:
         raise BagReadError(f"'{bag.path}' holds no setpoint")
@@ -143,18 +149,31 @@ def from_bag(bag: BagLike, settle_s: float = SETTLE_S) -> RecordedRun:
     rod = places[disp_name].grid(column(bag, disp_name, "position", 1))
     win = analysis_window(m_in, n_run, fs, settle_s)
     played = np.flatnonzero(places[sp_name].present)
-    stop = min(win.stop, int(np.count_nonzero(places[acc_name].present)),
-               int(played[-1]) + 1 if played.size else 0)  # fmt: skip
+    stop = min(
+        win.stop,
+        int(np.count_nonzero(places[acc_name].present)),
+        int(played[-1]) + 1 if played.size else 0,
+    )
     win = Window(win.start, max(stop, win.start + 1))
-    for name, topic, arr in (("accelerometer", acc_name, acc), ("pull-wire", disp_name, wire),
-                             ("pull-rod", disp_name, rod)):  # fmt: skip
+    for name, topic, arr in (
+        ("accelerometer", acc_name, acc),
+        ("pull-wire", disp_name, wire),
+        ("pull-rod", disp_name, rod),
+    ):
         require_window(bag.path, name, topic, arr, places[topic], win, findings)
     m = from_sensors(acc, wire, rod, fs, kt, ct, win)
     return RecordedRun(fs, win, m, acc, wire, rod, road, clock, places, findings)
 
 
-def require_window(path: Any, name: str, topic: str, grid: np.ndarray, p: Placement,
-                   win: Window, findings: Findings) -> None:  # fmt: skip
+def require_window(
+    path: Any,
+    name: str,
+    topic: str,
+    grid: np.ndarray,
+    p: Placement,
+    win: Window,
+    findings: Findings,
+) -> None:
     """Refuse a stream with samples missing, or NaN, in the window (one line: the bag, the
     stream, the count, and what was left off the grid).
 
@@ -171,5 +190,6 @@ def require_window(path: Any, name: str, topic: str, grid: np.ndarray, p: Placem
         )
     bad = int(np.count_nonzero(~np.isfinite(grid[win.slice])))
     if bad:
-        raise BagReadError(f"'{path}': {topic}: {bad} {name} samples NaN or empty in the "
-                           "analysis window")  # fmt: skip
+        raise BagReadError(
+            f"'{path}': {topic}: {bad} {name} samples NaN or empty in the analysis window"
+        )

@@ -111,8 +111,10 @@ def bars(c: Comparison, out: Path) -> Path:
     for i, s in enumerate(c.order):
         base = [c.stats[c.baseline][m.key].mean for m in metrics]
         vals = [c.stats[s][m.key].mean / b for m, b in zip(metrics, base, strict=True)]
-        err = [c.stats[s][m.key].ci95 / b if not math.isnan(c.stats[s][m.key].ci95) else 0.0
-               for m, b in zip(metrics, base, strict=True)]  # fmt: skip
+        err = [
+            c.stats[s][m.key].ci95 / b if not math.isnan(c.stats[s][m.key].ci95) else 0.0
+            for m, b in zip(metrics, base, strict=True)
+        ]
         ax[0, 0].bar(x + i * width, vals, width, yerr=err, capsize=3, label=s)
     ax[0, 0].axhline(1.0, color="k", lw=0.6)
     ax[0, 0].set_xticks(x + width * (len(c.order) - 1) / 2, [m.label for m in metrics])
@@ -171,7 +173,9 @@ def write_report(c: Comparison, out: Path) -> Path:
     ]
     for r in c.runs:
         f = r.road_fit
-        lines.append(f"| `{r.path}` | {r.suspension} | {r.seed} | {f.road_class} | "
-                     f"{f.gd_n0_m3 * 1e6:.0f} | {f.free_waviness:.2f} |")  # fmt: skip
+        lines.append(
+            f"| `{r.path}` | {r.suspension} | {r.seed} | {f.road_class} | "
+            f"{f.gd_n0_m3 * 1e6:.0f} | {f.free_waviness:.2f} |"
+        )
     md.write_text("\n".join(lines) + "\n")
     return md

@@ -209,10 +209,11 @@ def run_names(bags: Sequence[Bag], name_by: str = "suspension") -> list[str]:
 
     names = [base(b) for b in bags]
     names = [
-        f"{n}_seed{_safe(b.run.get('seed', '?'))}" if names.count(n) > 1 and name_by != "seed"
+        f"{n}_seed{_safe(b.run.get('seed', '?'))}"
+        if names.count(n) > 1 and name_by != "seed"
         else n
         for n, b in zip(names, bags, strict=True)
-    ]  # fmt: skip
+    ]
     out: list[str] = []
     for n in names:
         k, cand = 1, n
@@ -245,8 +246,11 @@ def prepare(bag: Bag, name: str) -> RunView:
         p = rec.placements[topic]
         keep = (p.placed | p.around) & np.all(np.isfinite(np.stack(values, axis=1)), axis=1)
         k = p.k[keep]
-        return bag.stamps[topic][keep] - t0, (k >= win.start) & (k < win.stop), [
-            v[keep] for v in values]  # fmt: skip
+        return (
+            bag.stamps[topic][keep] - t0,
+            (k >= win.start) & (k < win.stop),
+            [v[keep] for v in values],
+        )
 
     sp_name, fb_name = contract.ACTUATOR_SETPOINT.name, contract.ACTUATOR_FEEDBACK.name
     acc_name, d_name = contract.ACCELEROMETER.name, contract.DISPLACEMENT.name
@@ -264,8 +268,9 @@ def prepare(bag: Bag, name: str) -> RunView:
         "deflection": (d_t, wire),
         "tyre_load": (d_t, load),
     }
-    require_window(bag.path, "setpoint", sp_name, rec.road_m, rec.placements[sp_name], win,
-                   rec.findings)  # fmt: skip
+    require_window(
+        bag.path, "setpoint", sp_name, rec.road_m, rec.placements[sp_name], win, rec.findings
+    )
     road_w = rec.road_m[win.slice]
     acc_w = rec.accel_z[win.slice]
     spectra = {
@@ -273,8 +278,9 @@ def prepare(bag: Bag, name: str) -> RunView:
         "psd/road": psd(road_w, fs),
         "transmissibility": transmissibility(road_w, acc_w, fs),
     }
-    return RunView(name, bag.path, dict(bag.run), fs, win, rec.metrics, series, spectra,
-                   rec.findings)  # fmt: skip
+    return RunView(
+        name, bag.path, dict(bag.run), fs, win, rec.metrics, series, spectra, rec.findings
+    )
 
 
 def comparison_markdown(runs: Sequence[RunView]) -> str:
@@ -313,8 +319,10 @@ def info_markdown(r: RunView) -> str:
     short = {k: v for k, v in r.run.items() if "\n" not in v and len(v) <= 120}
     lines = [f"# {r.name}", "", f"bag: `{r.bag_path}`", ""]
     if r.findings:
-        lines += [f"Not used (left off the sample grid, or not numbers): {describe(r.findings)}.",
-                  ""]  # fmt: skip
+        lines += [
+            f"Not used (left off the sample grid, or not numbers): {describe(r.findings)}.",
+            "",
+        ]
     lines += ["| key | value |", "| --- | --- |"]
     lines += [f"| {k} | {v.replace('|', '/')} |" for k, v in sorted(short.items())]
     for key in _LONG_KEYS:
@@ -439,12 +447,17 @@ def _port_open(port: int, host: str = "127.0.0.1") -> bool:
         return s.connect_ex((host, port)) == 0
 
 
-def viewer_argv(exe: str, port: int, bind: str = VIEWER_BIND,
-                headless: bool = False) -> list[str]:  # fmt: skip
+def viewer_argv(exe: str, port: int, bind: str = VIEWER_BIND, headless: bool = False) -> list[str]:
     """The viewer's command line: listening on ``bind``:``port``; ``headless`` hosts only its
     gRPC server (no window: for tests and machines without a display)."""
-    return [exe, "--port", str(port), "--bind", bind,
-            *(["--serve-grpc"] if headless else ["--expect-data-soon"])]  # fmt: skip
+    return [
+        exe,
+        "--port",
+        str(port),
+        "--bind",
+        bind,
+        *(["--serve-grpc"] if headless else ["--expect-data-soon"]),
+    ]
 
 
 def _last_error(log: Path) -> str:
@@ -454,8 +467,9 @@ def _last_error(log: Path) -> str:
     return (errors or lines or ["no output"])[-1]
 
 
-def spawn_viewer(exe: str, port: int = VIEWER_PORT, bind: str = VIEWER_BIND,
-                 headless: bool = False) -> subprocess.Popen | None:  # fmt: skip
+def spawn_viewer(
+    exe: str, port: int = VIEWER_PORT, bind: str = VIEWER_BIND, headless: bool = False
+) -> subprocess.Popen | None:
     """Start the Rerun viewer, detached, listening on ``bind`` (default localhost only), unless
     one already listens on ``port`` (then reuse it, and return None; else the process).
 

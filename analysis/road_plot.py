@@ -28,12 +28,23 @@ def plot_road_psd(profile: RoadProfile, out: Path) -> Path:
     for i, c in enumerate(iso8608.CLASSES):
         lo, hi = (iso8608.psd_model(nn, b) for b in iso8608.class_bounds(c))
         ax.fill_between(nn, lo, hi, alpha=0.10 + 0.05 * (i % 2), color="0.4", lw=0)
-        ax.text(nn[-1] * 1.05, iso8608.psd_model(nn[-1], iso8608.GD_N0_M3[c]), c, va="center",
-                fontsize=9)  # fmt: skip
+        ax.text(
+            nn[-1] * 1.05,
+            iso8608.psd_model(nn[-1], iso8608.GD_N0_M3[c]),
+            c,
+            va="center",
+            fontsize=9,
+        )
     sel = (n >= spec.n_lo) & (n <= spec.n_hi)
     ax.loglog(n[sel], g[sel], lw=0.8, color="tab:blue", label="Welch PSD (Hann, 4 segments)")
-    ax.loglog(fit.n_octave, fit.gd_octave_m3, "o", ms=4, color="tab:orange",
-              label="octave means (the fit's)")  # fmt: skip
+    ax.loglog(
+        fit.n_octave,
+        fit.gd_octave_m3,
+        "o",
+        ms=4,
+        color="tab:orange",
+        label="octave means (the fit's)",
+    )
     ax.loglog(
         nn,
         iso8608.psd_model(nn, fit.free_gd_n0_m3, fit.free_waviness),

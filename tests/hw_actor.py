@@ -43,20 +43,27 @@ def main() -> None:
     a = ap.parse_args()
     rclpy.init()
     node = rclpy.create_node("rogue_commander" if a.action[0] == "rogue" else "vbench_test_actor")
-    qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10_000,
-                     reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.VOLATILE)  # fmt: skip
-    latched = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                         reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
+    qos = QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=10_000,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.VOLATILE,
+    )
+    latched = QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=1,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL,
+    )
     road = {"sample": -1, "state": "", "total": -1}
 
     def on_status(m: DiagnosticArray) -> None:
         for st in m.status:
             if st.name == contract.ROAD_NODE:
                 kv = {v.key: v.value for v in st.values}
-                road.update(sample=int(kv["sample"]), state=kv["state"],
-                            total=int(kv["total_samples"]))  # fmt: skip
+                road.update(
+                    sample=int(kv["sample"]), state=kv["state"], total=int(kv["total_samples"])
+                )
 
     node.create_subscription(DiagnosticArray, contract.STATUS_ROAD.name, on_status, 50)
     estop = None

@@ -119,11 +119,15 @@ def main() -> None:
                 killed["at"] = int(got)
 
     if a.kill_pid:
-        status_qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
-                                reliability=ReliabilityPolicy.RELIABLE,
-                                durability=DurabilityPolicy.VOLATILE)  # fmt: skip
-        node.create_subscription(DiagnosticArray, contract.STATUS_RECORDER.name, on_status,
-                                 status_qos)  # fmt: skip
+        status_qos = QoSProfile(
+            history=HistoryPolicy.KEEP_LAST,
+            depth=100,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.VOLATILE,
+        )
+        node.create_subscription(
+            DiagnosticArray, contract.STATUS_RECORDER.name, on_status, status_qos
+        )
     ex = EventsExecutor()
     ex.add_node(node)
     t_start = time.monotonic()

@@ -37,9 +37,13 @@ def _grade_call(check: str) -> Mutate:
             def visit_Call(self, node: ast.Call) -> ast.AST:
                 self.generic_visit(node)
                 f = node.func
-                if (isinstance(f, ast.Attribute) and f.attr == "_grade" and node.args
-                        and isinstance(node.args[0], ast.Constant)
-                        and node.args[0].value == check):  # fmt: skip
+                if (
+                    isinstance(f, ast.Attribute)
+                    and f.attr == "_grade"
+                    and node.args
+                    and isinstance(node.args[0], ast.Constant)
+                    and node.args[0].value == check
+                ):
                     nonlocal hits
                     hits += 1
                     return ast.copy_location(ast.List(elts=[], ctx=ast.Load()), node)
@@ -86,29 +90,56 @@ def _if_body(func: str, test_src: str, body: str = "pass") -> Mutate:
 
 
 MUTANTS: list[tuple[str, str, Mutate]] = [
-    *[("safety.py", f"{c}: no event", _grade_call(c)) for c in (
-        "setpoint_stroke", "setpoint_velocity", "actuator_stroke", "actuator_velocity",
-        "sprung_accel", "suspension_travel", "tyre_unloading")],
+    *[
+        ("safety.py", f"{c}: no event", _grade_call(c))
+        for c in (
+            "setpoint_stroke",
+            "setpoint_velocity",
+            "actuator_stroke",
+            "actuator_velocity",
+            "sprung_accel",
+            "suspension_travel",
+            "tyre_unloading",
+        )
+    ],
     ("safety.py", "_grade: no trip event", _if_body("_grade", "abs(value) > trip", "pass")),
-    ("safety.py", "_grade: no warn event",
-     _if_body("_grade", "abs(value) > warn and check not in self.warnings", "pass")),
+    (
+        "safety.py",
+        "_grade: no warn event",
+        _if_body("_grade", "abs(value) > warn and check not in self.warnings", "pass"),
+    ),
     ("safety.py", "_grade: NaN passes", _if_body("_grade", "not math.isfinite(value)", "pass")),
     ("safety.py", "saturation flags: no event", _body("_saturated", "Supervisor")),
-    ("safety.py", "staleness: no event", _body("_lag", "Supervisor",
-                                               "self.last_stamp[name] = stamp\nreturn []")),
+    (
+        "safety.py",
+        "staleness: no event",
+        _body("_lag", "Supervisor", "self.last_stamp[name] = stamp\nreturn []"),
+    ),
     ("safety.py", "sensor silence: no event", _body("stale", "Supervisor")),
     ("safety.py", "e-stop: no event", _body("estop", "Supervisor")),
     ("safety.py", "undecodable message: no event", _body("fault", "Supervisor")),
-    ("safety.py", "trip not latched (a later trip replaces it)", _if_body(
-        "_trip", "self.tripped is not None", "pass")),
-    ("safety.py", "load_limits: warn >= trip accepted", _if_body(
-        "load_limits",
-        "getattr(lim, f'{q}_warn_{unit}') >= getattr(lim, f'{q}_trip_{unit}')", "pass")),
+    (
+        "safety.py",
+        "trip not latched (a later trip replaces it)",
+        _if_body("_trip", "self.tripped is not None", "pass"),
+    ),
+    (
+        "safety.py",
+        "load_limits: warn >= trip accepted",
+        _if_body(
+            "load_limits",
+            "getattr(lim, f'{q}_warn_{unit}') >= getattr(lim, f'{q}_trip_{unit}')",
+            "pass",
+        ),
+    ),
     ("integrity.py", "StampTracker counts no gaps", _if_body("add", "n > 1", "pass")),
     ("integrity.py", "StampTracker: no disorder", _if_body("add", "step <= 0", "return")),
-    ("integrity.py", "verdict ignores the publisher's count",
-     _if_body("verdict", "pub is None", "pass")),
-]  # fmt: skip
+    (
+        "integrity.py",
+        "verdict ignores the publisher's count",
+        _if_body("verdict", "pub is None", "pass"),
+    ),
+]
 
 
 def run(pytest_args: list[str]) -> int:
@@ -126,15 +157,38 @@ def run(pytest_args: list[str]) -> int:
                 continue
             target.write_text(ast.unparse(ast.fix_missing_locations(tree)))
             env = dict(os.environ, PYTHONPATH=f"{root}{os.pathsep}{REPO}")
-            r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
-                                "-x", *pytest_args], cwd=REPO, env=env, capture_output=True,
-                               text=True)  # fmt: skip
+            r = subprocess.run(
+                [
+                    sys.executable,
+                    "-m",
+                    "pytest",
+                    "-q",
+                    "-p",
+                    "no:cacheprovider",
+                    "-x",
+                    *pytest_args,
+                ],
+                cwd=REPO,
+                env=env,
+                capture_output=True,
+                text=True,
+            )
             first = next((ln for ln in r.stdout.splitlines() if ln.startswith("FAILED")), "")
-            rows.append((module, name, "killed" if r.returncode != 0 else "SURVIVED",
-                         first.removeprefix("FAILED ").split(" - ")[0]))  # fmt: skip
+            rows.append(
+                (
+                    module,
+                    name,
+                    "killed" if r.returncode != 0 else "SURVIVED",
+                    first.removeprefix("FAILED ").split(" - ")[0],
+                )
+            )
     # the unmutated package passes (else every "killed" above means nothing)
-    base = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
-                           *pytest_args], cwd=REPO, capture_output=True, text=True)  # fmt: skip
+    base = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *pytest_args],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+    )
     print("| module | mutant | result | first failing test |")
     print("|---|---|---|---|")
     for row in rows:

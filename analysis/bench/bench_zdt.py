@@ -108,9 +108,9 @@ def _run_pymoo(name: str, algo: str, seed: int, cfg: dict[str, Any]) -> tuple[np
     return np.atleast_2d(res.F), int(res.algorithm.evaluator.n_eval)
 
 
-
-def run_ours(name: str, algo: str, cfg: dict, seed: int, callback: nsga2.Callback | None = None
-             ) -> nsga2.Result:  # fmt: skip
+def run_ours(
+    name: str, algo: str, cfg: dict, seed: int, callback: nsga2.Callback | None = None
+) -> nsga2.Result:
     """One run of one of ours (``OURS``) on ZDT ``name`` with the settings ``cfg``."""
     return nsga2.minimize(
         zdt.problem(name),
@@ -198,8 +198,14 @@ def markdown(runs: list[dict[str, Any]], algos: list[str]) -> str:
     n = {(r["problem"], r["algorithm"]) for r in runs}
     counts = {k: sum(1 for r in runs if (r["problem"], r["algorithm"]) == k) for k in n}
     lines = ["| problem | metric | " + " | ".join(algos) + " |", "|---|---|" + "---|" * len(algos)]
-    fmts = {"SP": "{:.5f}", "HV": "{:.4f}", "IGD": "{:.5f}", "evaluations": "{:.0f}",
-            "n_front": "{:.1f}", "time_s": "{:.1f}"}  # fmt: skip
+    fmts = {
+        "SP": "{:.5f}",
+        "HV": "{:.4f}",
+        "IGD": "{:.5f}",
+        "evaluations": "{:.0f}",
+        "n_front": "{:.1f}",
+        "time_s": "{:.1f}",
+    }
     for p, by_algo in summary.items():
         for m, fmt in fmts.items():
             cells = []

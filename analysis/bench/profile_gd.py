@@ -91,11 +91,18 @@ def main(argv: list[str] | None = None) -> int:
     algos = [a for a in args.algorithms.split(",") if a]
     unknown = [a for a in algos if a not in (*bench_zdt.OURS, "pymoo-smsemoa")]
     if unknown or args.every < 1 or args.generations < 1:
-        print(f"profile_gd: unknown algorithm {unknown} or bad --every/--generations",
-              file=sys.stderr)  # fmt: skip
+        print(
+            f"profile_gd: unknown algorithm {unknown} or bad --every/--generations", file=sys.stderr
+        )
         return 2
-    cfg = {"pop_size": 50, "generations": args.generations, "pc": 0.9, "pm": 0.1,
-           "eta_c": 20.0, "eta_m": 20.0}  # fmt: skip
+    cfg = {
+        "pop_size": 50,
+        "generations": args.generations,
+        "pc": 0.9,
+        "pm": 0.1,
+        "eta_c": 20.0,
+        "eta_m": 20.0,
+    }
     print(f"{args.problem}, seed {args.seed}: algorithm, generation, points, GD, SP, IGD, HV")
     for algo in algos:
         if algo == "pymoo-smsemoa":

@@ -122,10 +122,23 @@ def screenshot(rrd: Path, png: Path) -> None:
         try:
             # --port auto: never attach to a viewer that is already running
             subprocess.run(
-                [str(exe), str(rrd), "--bind", "127.0.0.1", "--port", "auto",
-                 "--screenshot-to", str(png), "--window-size", f"{WINDOW[0]}x{WINDOW[1]}"],
-                env=env, check=True, timeout=600, stdout=subprocess.DEVNULL,
-            )  # fmt: skip
+                [
+                    str(exe),
+                    str(rrd),
+                    "--bind",
+                    "127.0.0.1",
+                    "--port",
+                    "auto",
+                    "--screenshot-to",
+                    str(png),
+                    "--window-size",
+                    f"{WINDOW[0]}x{WINDOW[1]}",
+                ],
+                env=env,
+                check=True,
+                timeout=600,
+                stdout=subprocess.DEVNULL,
+            )
         finally:
             if xvfb is not None:
                 xvfb.terminate()

@@ -721,10 +721,16 @@ def write_clusters_csv(
     """Per cluster: size, mean objectives (SI and relative to the reference strut), the centre
     in the normalised space, whether it is admissible and chosen, and its nearest member."""
     cols = [
-        "cluster", "size", *OBJECTIVES, *(f"{o}_ratio" for o in OBJECTIVES),
-        *(f"{o}_centre_n" for o in OBJECTIVES), "admissible", "chosen", "chosen_index",
+        "cluster",
+        "size",
+        *OBJECTIVES,
+        *(f"{o}_ratio" for o in OBJECTIVES),
+        *(f"{o}_centre_n" for o in OBJECTIVES),
+        "admissible",
+        "chosen",
+        "chosen_index",
         *VARIABLES,
-    ]  # fmt: skip
+    ]
     with path.open("x") as fh:
         fh.write(",".join(cols) + "\n")
         for j in range(c.centres.shape[0]):
@@ -734,11 +740,14 @@ def write_clusters_csv(
             mean_f = comp.centre_objectives[j]
             vals = [*mean_f, *(mean_f / reference_F), *c.centres[j]]
             fh.write(
-                f"{j},{size}," + ",".join(f"{v:.9g}" for v in vals)
+                f"{j},{size},"
+                + ",".join(f"{v:.9g}" for v in vals)
                 + f",{int(comp.admissible[j])},{int(chosen)},"
                 + (str(comp.index) if chosen else "")
-                + "," + ",".join("" if np.isnan(v) else f"{v:.9g}" for v in xi) + "\n"
-            )  # fmt: skip
+                + ","
+                + ",".join("" if np.isnan(v) else f"{v:.9g}" for v in xi)
+                + "\n"
+            )
 
 
 def plot_front(
@@ -778,8 +787,9 @@ def plot_front(
         ax2.scatter(R[chosen, a], R[chosen, b], c="black", marker="*", s=120, label="chosen")
         if chosen_rounded_F is not None:
             Rr = chosen_rounded_F / reference_F
-            ax2.scatter(Rr[a], Rr[b], facecolors="none", edgecolors="black", s=120,
-                        label="chosen, rounded")  # fmt: skip
+            ax2.scatter(
+                Rr[a], Rr[b], facecolors="none", edgecolors="black", s=120, label="chosen, rounded"
+            )
         ax2.set_xlabel(f"RMS {names[a]} / hp_original")
         ax2.set_ylabel(f"RMS {names[b]} / hp_original")
         ax2.grid(alpha=0.3)

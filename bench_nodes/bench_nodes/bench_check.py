@@ -50,8 +50,9 @@ class _Listener:
         self.frames.add(frame)
 
     def seen(self) -> Seen:
-        return Seen(self.stamps[: self.n].copy(), self.arrival[: self.n].copy(), self.frames,
-                    self.names)  # fmt: skip
+        return Seen(
+            self.stamps[: self.n].copy(), self.arrival[: self.n].copy(), self.frames, self.names
+        )
 
 
 def _policy(value: Any) -> str:
@@ -59,13 +60,20 @@ def _policy(value: Any) -> str:
 
 
 def _endpoints(node: Any, topic: str) -> list[Endpoint]:
-    return [Endpoint(f"{i.node_namespace.rstrip('/')}/{i.node_name}", i.topic_type,
-                     _policy(i.qos_profile.reliability), _policy(i.qos_profile.durability))
-            for i in node.get_publishers_info_by_topic(topic)]  # fmt: skip
+    return [
+        Endpoint(
+            f"{i.node_namespace.rstrip('/')}/{i.node_name}",
+            i.topic_type,
+            _policy(i.qos_profile.reliability),
+            _policy(i.qos_profile.durability),
+        )
+        for i in node.get_publishers_info_by_topic(topic)
+    ]
 
 
-def check(duration_s: float = 3.0, discovery_s: float = 5.0,
-          lead_s: float = contract.SETPOINT_LEAD_S) -> list[Check]:  # fmt: skip
+def check(
+    duration_s: float = 3.0, discovery_s: float = 5.0, lead_s: float = contract.SETPOINT_LEAD_S
+) -> list[Check]:
     """Discover, listen for ``duration_s`` (s) and check every driver stream."""
     import rclpy
     from rclpy.experimental import EventsExecutor
@@ -96,15 +104,20 @@ def check(duration_s: float = 3.0, discovery_s: float = 5.0,
         subs = []
         for t in DRIVER_STREAMS:
             if any(e.msg_type == t.msg_type for e in endpoints[t.name]):
-                subs.append(node.create_subscription(
-                    rostypes.msg_class(t), t.name, listeners[t.name],
-                    rostypes.qos_profile(t.qos), raw=True))  # fmt: skip
+                subs.append(
+                    node.create_subscription(
+                        rostypes.msg_class(t),
+                        t.name,
+                        listeners[t.name],
+                        rostypes.qos_profile(t.qos),
+                        raw=True,
+                    )
+                )
         t_end = time.monotonic() + duration_s + 0.5  # + the subscriptions' matching
         while time.monotonic() < t_end:
             time.sleep(0.05)
         for t in DRIVER_STREAMS:  # a publisher discovered while listening counts too
-            endpoints[t.name] += [e for e in _endpoints(node, t.name)
-                                  if e not in endpoints[t.name]]  # fmt: skip
+            endpoints[t.name] += [e for e in _endpoints(node, t.name) if e not in endpoints[t.name]]
         stop.set()
         spinner.join(timeout=2.0)
         out: list[Check] = []
@@ -112,8 +125,16 @@ def check(duration_s: float = 3.0, discovery_s: float = 5.0,
             li = listeners[t.name]
             out += check_stream(t, endpoints[t.name], li.seen() if li.n else None, lead_s)
             if li.undecodable:
-                out.append(Check(t.name, "decode", False, li.undecodable, "messages",
-                                 f"not a {t.msg_type} by its bytes"))  # fmt: skip
+                out.append(
+                    Check(
+                        t.name,
+                        "decode",
+                        False,
+                        li.undecodable,
+                        "messages",
+                        f"not a {t.msg_type} by its bytes",
+                    )
+                )
         node.destroy_node()
         return out
     finally:

@@ -119,13 +119,18 @@ class RecorderNode(Node):
         self.handlers = {}
         for t in contract.TOPICS:
             self.subs[t.name] = self.rx.create_subscription(
-                rostypes.msg_class(t), t.name, _never, rostypes.qos_profile(t.qos), raw=True,
-            )  # fmt: skip
+                rostypes.msg_class(t),
+                t.name,
+                _never,
+                rostypes.qos_profile(t.qos),
+                raw=True,
+            )
             self.handlers[t.name] = self._recorder_for(t.name)
         self.status_pub = self.create_publisher(
-            DiagnosticArray, contract.STATUS_RECORDER.name,
+            DiagnosticArray,
+            contract.STATUS_RECORDER.name,
             rostypes.qos_profile(contract.STATUS_QOS),
-        )  # fmt: skip
+        )
         self.create_timer(1.0 / contract.STATUS_RECORDER.rate_hz, self.publish_status)
         self.create_timer(FLUSH_TICK_S, self.flush_bag)
         self.get_logger().info(f"recording {len(contract.TOPICS)} topics to {self.bag.folder}")
@@ -271,12 +276,14 @@ class RecorderNode(Node):
                 "topics": {k: t.as_dict() for k, t in self.trackers.items()},
                 "counts": {k: s.count for k, s in self.bag.stats.items()},
             }
-            self.bag.close({
-                "outcome": outcome,
-                "outcome_reason": reason,
-                "integrity": json.dumps(summary),
-                "end_ns": str(time.time_ns()),
-            })  # fmt: skip
+            self.bag.close(
+                {
+                    "outcome": outcome,
+                    "outcome_reason": reason,
+                    "integrity": json.dumps(summary),
+                    "end_ns": str(time.time_ns()),
+                }
+            )
         return summary
 
     def publish_status(self) -> None:
@@ -284,14 +291,18 @@ class RecorderNode(Node):
         with self._lock:
             counts = {t: self.trackers[t].count for t in self.trackers}
             gaps = sum(t.gaps for t in self.trackers.values())
-        st = DiagnosticStatus(level=DiagnosticStatus.OK, name=self.get_name(),
-                              message=f"recording {self.bag.folder.name}",
-                              hardware_id="recorder")  # fmt: skip
+        st = DiagnosticStatus(
+            level=DiagnosticStatus.OK,
+            name=self.get_name(),
+            message=f"recording {self.bag.folder.name}",
+            hardware_id="recorder",
+        )
         st.values = [KeyValue(key=f"received:{k}", value=str(v)) for k, v in counts.items()]
         st.values.append(KeyValue(key="gaps", value=str(gaps)))
-        st.values += [KeyValue(key=f"publishers:{t.name}",
-                               value=str(self.subs[t.name].get_publisher_count()))
-                      for t in STREAMS]  # fmt: skip
+        st.values += [
+            KeyValue(key=f"publishers:{t.name}", value=str(self.subs[t.name].get_publisher_count()))
+            for t in STREAMS
+        ]
         arr = DiagnosticArray(status=[st])
         arr.header.stamp = self.get_clock().now().to_msg()
         self.status_pub.publish(arr)

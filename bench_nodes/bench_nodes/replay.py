@@ -209,8 +209,9 @@ def load_window(
             raise RecordingError(f"channel '{name}' of '{p}' is not a ROS 2 CDR channel")
         qos = qos_from_offered(ch.metadata.get("offered_qos_profiles", ""))
         index[name] = len(channels)
-        channels.append(ReplayChannel(
-            name, schema.name, qos or contract_qos.get(name, DEFAULT_QOS)))  # fmt: skip
+        channels.append(
+            ReplayChannel(name, schema.name, qos or contract_qos.get(name, DEFAULT_QOS))
+        )
     first_ns = min(s.statistics.message_start_time for s in summaries)
     bag_end_ns = max(s.statistics.message_end_time for s in summaries)
     start_ns = first_ns + round(start_s * 1e9)
@@ -220,9 +221,11 @@ def load_window(
         try:
             with open(f, "rb") as fh:
                 for _, ch, msg in make_reader(fh).iter_messages(
-                    topics=chosen, log_time_order=False, starting_at=start_ns,
+                    topics=chosen,
+                    log_time_order=False,
+                    starting_at=start_ns,
                     ending_before=end_ns,
-                ):  # fmt: skip
+                ):
                     rows.append((msg.log_time - start_ns, index[ch.topic], msg.data))
         except Exception as exc:  # any decode error (McapError, zstd, struct, EOF)
             raise RecordingError(f"{truncated} ({type(exc).__name__})") from None
@@ -540,11 +543,16 @@ class ReplayNode(Node):
             if not self.wait_for_subscribers(stop):
                 self.stopped = stop.is_set()
                 if not self.stopped:
-                    short = [c.name for c, pub in zip(self.window.channels, self.pubs, strict=True)
-                             if pub.get_subscription_count() < self.wait_subscribers]  # fmt: skip
-                    print(f"vbench_replay: fewer than {self.wait_subscribers} subscriber(s) on "
-                          f"{', '.join(short)} after {self.wait_timeout_s:g} s",
-                          file=sys.stderr)  # fmt: skip
+                    short = [
+                        c.name
+                        for c, pub in zip(self.window.channels, self.pubs, strict=True)
+                        if pub.get_subscription_count() < self.wait_subscribers
+                    ]
+                    print(
+                        f"vbench_replay: fewer than {self.wait_subscribers} subscriber(s) on "
+                        f"{', '.join(short)} after {self.wait_timeout_s:g} s",
+                        file=sys.stderr,
+                    )
                     self.exit_code = 2
                 return
             if keys is not None:
@@ -556,9 +564,11 @@ class ReplayNode(Node):
                         self.stopped = True
                         break
                     if self.bench_seen is not None:  # --to-actuator, and a bench appeared
-                        print(f"vbench_replay: stopped: {self.bench_seen} publishes "
-                              f"{contract.ACTUATOR_FEEDBACK.name} (it may be a real actuator)",
-                              file=sys.stderr)  # fmt: skip
+                        print(
+                            f"vbench_replay: stopped: {self.bench_seen} publishes "
+                            f"{contract.ACTUATOR_FEEDBACK.name} (it may be a real actuator)",
+                            file=sys.stderr,
+                        )
                         self.exit_code, self.stopped = 2, True
                         break
                     self.pubs[ch].publish(data)  # raw CDR bytes

@@ -53,10 +53,19 @@ class RerunBridge(Node):
 
     def __init__(self) -> None:
         super().__init__("vbench_rerun_bridge")
-        p = self.declare_parameters("", [
-            ("url", DEFAULT_URL), ("save", ""), ("name", "live"), ("decimate", 10),
-            ("wire_offset_m", 0.125), ("rod_offset_m", 0.05),
-            ("tyre_stiffness_n_per_m", 6.0e5), ("fs_hz", contract.SAMPLE_RATE_HZ)])  # fmt: skip
+        p = self.declare_parameters(
+            "",
+            [
+                ("url", DEFAULT_URL),
+                ("save", ""),
+                ("name", "live"),
+                ("decimate", 10),
+                ("wire_offset_m", 0.125),
+                ("rod_offset_m", 0.05),
+                ("tyre_stiffness_n_per_m", 6.0e5),
+                ("fs_hz", contract.SAMPLE_RATE_HZ),
+            ],
+        )
         v = {x.name: x.value for x in p}
         self.n = int(v["decimate"])
         if self.n < 1:
@@ -77,8 +86,9 @@ class RerunBridge(Node):
         self.buf: dict[str, tuple[list[int], list[float]]] = {q: ([], []) for q, _ in QUANTITIES}
         self.sent = dict.fromkeys(self.buf, 0)
         self._lock = threading.Lock()
-        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
-                         reliability=ReliabilityPolicy.BEST_EFFORT)  # fmt: skip
+        qos = QoSProfile(
+            history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.BEST_EFFORT
+        )
         for topic, cls, cb in (
             (contract.ACTUATOR_SETPOINT, JointState, self._on_setpoint),
             (contract.ACTUATOR_FEEDBACK, JointState, self._on_feedback),

@@ -69,8 +69,9 @@ def road_source(v: dict, fs_hz: int) -> RoadProfile:
     follows it; another source of samples (a drive file) plugs in here.
     """
     if v["motion_amplitude_m"] > 0.0:
-        return raised_cosine_motion(v["motion_amplitude_m"], v["motion_period_s"],
-                                    v["duration_s"], fs_hz)  # fmt: skip
+        return raised_cosine_motion(
+            v["motion_amplitude_m"], v["motion_period_s"], v["duration_s"], fs_hz
+        )
     spec = make_spec(
         road_class=v["road_class"] or None,
         gd_n0_m3=v["gd_n0_m3"] or None,
@@ -143,15 +144,18 @@ class RoadNode(Node):
                 raise VbenchError(f"{key} must be >= 0, got {v[key]}")
         answers = {"feedback": contract.ACTUATOR_FEEDBACK, "safety": contract.SAFETY_CHECKED}
         if v["answer_topic"] not in answers:
-            raise VbenchError(f"answer_topic must be one of {', '.join(answers)}, got "
-                              f"{v['answer_topic']!r}")  # fmt: skip
+            raise VbenchError(
+                f"answer_topic must be one of {', '.join(answers)}, got {v['answer_topic']!r}"
+            )
         self.window = self.flow_window or self.gate_window
         self.lead_s = float(v["lead_s"])
         if not 0.0 <= self.lead_s <= 10.0:
             raise VbenchError(f"lead_s must be in [0, 10] s, got {self.lead_s!r}")
         if self.lead_s and self.window:
-            raise VbenchError("lead_s (play stamps on the bench's clock) needs an ungated road "
-                              "(flow_window = gate_window = 0)")  # fmt: skip
+            raise VbenchError(
+                "lead_s (play stamps on the bench's clock) needs an ungated road "
+                "(flow_window = gate_window = 0)"
+            )
         self.bench_clock_ns: int | None = None  # the newest feedback stamp (lead_s > 0)
         self._clock_offsets: deque[int] = deque(maxlen=2000)  # feedback stamp - host time
         self.play_s = 0.0
@@ -161,16 +165,21 @@ class RoadNode(Node):
         if v["drive_file"]:  # a drive file instead of the generated road (vbench_core.drive)
             profile = load_drive(v["drive_file"], self.fs)
             if v["drive_sha256"] and profile.sha256 != v["drive_sha256"]:
-                raise VbenchError(f"drive file '{v['drive_file']}' changed since the run was "
-                                  "prepared (SHA-256 differs)")  # fmt: skip
+                raise VbenchError(
+                    f"drive file '{v['drive_file']}' changed since the run was "
+                    "prepared (SHA-256 differs)"
+                )
             self.preflight = require_drive(profile, env, v["ramp_in_s"], v["ramp_out_s"])
             label = profile.label()
         else:
             profile = road_source(v, self.fs)  # the samples to play (w, w_dot): the one seam
             sp = profile.spec
-            label = (f"raised-cosine motion {v['motion_amplitude_m'] * 1e3:g} mm, "
-                     f"{v['motion_period_s']:g} s" if v["motion_amplitude_m"] > 0.0 else
-                     f"{sp.label()}, seed {v['seed']}, {sp.method}")  # fmt: skip
+            label = (
+                f"raised-cosine motion {v['motion_amplitude_m'] * 1e3:g} mm, "
+                f"{v['motion_period_s']:g} s"
+                if v["motion_amplitude_m"] > 0.0
+                else f"{sp.label()}, seed {v['seed']}, {sp.method}"
+            )
             self.preflight = require(profile, env, v["ramp_in_s"], v["ramp_out_s"])
         self.player = Player(
             profile, v["ramp_in_s"], v["ramp_out_s"], v["stop_ramp_s"], v["estop_ramp_s"]
@@ -213,20 +222,28 @@ class RoadNode(Node):
         listen = set(self.wait_for) | ({contract.RECORDER_NODE} if self.flow_window else set())
         for node in sorted(listen):
             self.create_subscription(
-                DiagnosticArray, contract.STATUS_BY_NODE[node].name, self._on_status,
+                DiagnosticArray,
+                contract.STATUS_BY_NODE[node].name,
+                self._on_status,
                 rostypes.qos_profile(contract.STATUS_QOS),
-            )  # fmt: skip
+            )
         if self.lead_s:
             self.fb_sub = self.create_subscription(
-                JointState, contract.ACTUATOR_FEEDBACK.name, self._on_bench_clock,
-                rostypes.qos_profile(contract.ACTUATOR_FEEDBACK.qos), raw=True,
-            )  # fmt: skip
+                JointState,
+                contract.ACTUATOR_FEEDBACK.name,
+                self._on_bench_clock,
+                rostypes.qos_profile(contract.ACTUATOR_FEEDBACK.qos),
+                raw=True,
+            )
         if self.window:
             topic = answers[v["answer_topic"]]
             self.fb_sub = self.create_subscription(
-                rostypes.msg_class(topic), topic.name, self._on_answer,
-                rostypes.qos_profile(topic.qos), raw=True,
-            )  # fmt: skip
+                rostypes.msg_class(topic),
+                topic.name,
+                self._on_answer,
+                rostypes.qos_profile(topic.qos),
+                raw=True,
+            )
         self.codec = cdr.JointStateCodec(
             contract.ACTUATOR_SETPOINT.frame_id, [contract.ACTUATOR_JOINT], 1, 1, 0
         )  # pre-encoded setpoints: a message object costs more than the rest of a sample
@@ -244,9 +261,14 @@ class RoadNode(Node):
                 subs = [int(kv.value) for kv in st.values if kv.key.startswith("subscribers:")]
                 # it has discovered every stream publisher (ours and the bench's); the bench's
                 # streams have matched every reader of the run (the recorder's among them)
-                self.ready[st.name] = (bool(pubs) and min(pubs) >= 1 and (
-                    st.name != contract.BENCH_NODE
-                    or min(subs, default=0) >= self.bench_stream_subscribers))  # fmt: skip
+                self.ready[st.name] = (
+                    bool(pubs)
+                    and min(pubs) >= 1
+                    and (
+                        st.name != contract.BENCH_NODE
+                        or min(subs, default=0) >= self.bench_stream_subscribers
+                    )
+                )
             if st.name == contract.RECORDER_NODE:
                 counts = [int(kv.value) for kv in st.values if kv.key.startswith("received:")]
                 if counts:
@@ -313,6 +335,7 @@ class RoadNode(Node):
     def _bench_listens(self) -> bool:
         """Every node publishing feedback (the bench's driver, whatever its name) has a
         subscription on the setpoints: a driver that joined halfway would drop the stream."""
+
         def names(infos: list) -> set[str]:
             return {f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in infos}
 
@@ -350,12 +373,16 @@ class RoadNode(Node):
                 return True
             answered, rec = self.feedback_count, self.recorder_count
         if answered < k - self.window + 1:
-            self.trip(f"no answer on the {self.fb_sub.topic_name} for {ANSWER_TIMEOUT_S:g} s "
-                      f"at sample {k} (last answer: sample {answered - 1})")  # fmt: skip
+            self.trip(
+                f"no answer on the {self.fb_sub.topic_name} for {ANSWER_TIMEOUT_S:g} s "
+                f"at sample {k} (last answer: sample {answered - 1})"
+            )
         else:  # the answers came; the recorder's count did not (recorder_lead)
-            self.trip(f"the recorder was {k - (rec or 0)} samples behind for "
-                      f"{ANSWER_TIMEOUT_S:g} s at sample {k} (recorder lead "
-                      f"{self.recorder_lead})")  # fmt: skip
+            self.trip(
+                f"the recorder was {k - (rec or 0)} samples behind for "
+                f"{ANSWER_TIMEOUT_S:g} s at sample {k} (recorder lead "
+                f"{self.recorder_lead})"
+            )
         return False
 
     def play(self) -> None:
@@ -386,8 +413,9 @@ class RoadNode(Node):
             # the guard held the actuator off the player's taper (which ended at 0): settle it
             # to rest over the e-stop ramp, never leave it where the guard stopped it
             if not self._settling and self.guard.prev_m != 0.0:
-                self._settling = settle(self.guard.prev_m, self.player.k, self.player.m_estop,
-                                        self.fs)  # fmt: skip
+                self._settling = settle(
+                    self.guard.prev_m, self.player.k, self.player.m_estop, self.fs
+                )
             if not self._settling:
                 return False
             s = self._settling.pop(0)
@@ -487,9 +515,18 @@ def main(argv: list[str] | None = None) -> int:
         node.get_logger().info(f"done: {node.sent} samples sent, outcome {node.outcome()}")
         # the final word for the recorder (through the runner): the last status message can be
         # lost when this process ends right after it (the cause of a flaky "stopped" outcome)
-        print(json.dumps({"sent": node.sent, "play_s": node.play_s, "state": node.player.state,
-                          "stop_reason": node.player.stop_reason or "",
-                          "tripped": node.tripped or ""}), flush=True)  # fmt: skip
+        print(
+            json.dumps(
+                {
+                    "sent": node.sent,
+                    "play_s": node.play_s,
+                    "state": node.player.state,
+                    "stop_reason": node.player.stop_reason or "",
+                    "tripped": node.tripped or "",
+                }
+            ),
+            flush=True,
+        )
         return node.outcome()
     finally:
         if spinner is not None:

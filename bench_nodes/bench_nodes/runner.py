@@ -95,8 +95,9 @@ class StatusWatcher:
         self._trigger = Trigger
         self.stop_client = self.node.create_client(Trigger, contract.ROAD_STOP_SERVICE)
         for t in contract.status_topics():  # every node's, on its own topic
-            self.node.create_subscription(DiagnosticArray, t.name, self._on_status,
-                                          rostypes.qos_profile(t.qos))  # fmt: skip
+            self.node.create_subscription(
+                DiagnosticArray, t.name, self._on_status, rostypes.qos_profile(t.qos)
+            )
         self.executor = EventsExecutor()
         self.executor.add_node(self.node)
         self._stop = threading.Event()
@@ -166,8 +167,13 @@ class Processes:
     def start(self, name: str, exe: str, args: list[str]) -> subprocess.Popen[str]:
         """Start a node; its output goes to a log file (and the recorder's stdout to a pipe)."""
         log = open(self.logdir / f"{name}.log", "w")  # noqa: SIM115 (closed with the process)
-        p = subprocess.Popen([str(BIN / exe), *args], stdout=subprocess.PIPE, stderr=log,
-                             text=True, start_new_session=True)  # fmt: skip
+        p = subprocess.Popen(
+            [str(BIN / exe), *args],
+            stdout=subprocess.PIPE,
+            stderr=log,
+            text=True,
+            start_new_session=True,
+        )
         self.procs[name] = p
         return p
 
@@ -218,8 +224,9 @@ def execute(spec: RunSpec, on_progress: Callable[[Progress], None] | None = None
     os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(FASTDDS_XML))
     # the nodes' logs beside the bag while it is written, then in its `logs/` folder (rosbag2
     # readers go by metadata.yaml and ignore it); a run that made no bag leaves them beside
-    procs = Processes(Path(tempfile.mkdtemp(prefix=f".{spec.bag.name}.logs-", dir=spec.bag.parent)
-                           ) / "logs")  # fmt: skip
+    procs = Processes(
+        Path(tempfile.mkdtemp(prefix=f".{spec.bag.name}.logs-", dir=spec.bag.parent)) / "logs"
+    )
     watcher = StatusWatcher()
     interrupted = threading.Event()
     old = signal.signal(signal.SIGINT, lambda *_: interrupted.set())
@@ -228,29 +235,48 @@ def execute(spec: RunSpec, on_progress: Callable[[Progress], None] | None = None
         info = spec.bag.parent / f".{spec.bag.name}.run.yaml"
         info.write_text(yaml.safe_dump(spec.run_info))
         published = procs.logdir / "published.json"
-        procs.start("recorder", "vbench-recorder", _params("recorder", {
-            "bag": str(spec.bag), "run_info_file": str(info),
-            "published_file": str(published)}))  # fmt: skip
+        procs.start(
+            "recorder",
+            "vbench-recorder",
+            _params(
+                "recorder",
+                {
+                    "bag": str(spec.bag),
+                    "run_info_file": str(info),
+                    "published_file": str(published),
+                },
+            ),
+        )
         procs.start(
             "supervisor",
             "vbench-supervisor",
             _params(
                 "supervisor",
-                {"limits_file": spec.safety_file, "paced": spec.hardware,
-                 "lead_s": spec.lead_s if spec.hardware else 0.0},
+                {
+                    "limits_file": spec.safety_file,
+                    "paced": spec.hardware,
+                    "lead_s": spec.lead_s if spec.hardware else 0.0,
+                },
             ),
         )
         subscribers = 2
         if not spec.hardware:
-            procs.start("bench", "vbench-sim-bench", _params("sim_bench", {
-                "suspension": spec.suspension,
-                "vehicle_file": spec.vehicle_file,
-                "actuator_file": spec.actuator_file,
-                "actuator_mode": spec.actuator_mode,
-                "sensors_file": spec.sensors_file,
-                "noise_seed": spec.road_params.get("seed", 1),
-                "mode": "lockstep",
-            }))  # fmt: skip
+            procs.start(
+                "bench",
+                "vbench-sim-bench",
+                _params(
+                    "sim_bench",
+                    {
+                        "suspension": spec.suspension,
+                        "vehicle_file": spec.vehicle_file,
+                        "actuator_file": spec.actuator_file,
+                        "actuator_mode": spec.actuator_mode,
+                        "sensors_file": spec.sensors_file,
+                        "noise_seed": spec.road_params.get("seed", 1),
+                        "mode": "lockstep",
+                    },
+                ),
+            )
             subscribers = 3
         else:
             deadline = time.monotonic() + 30
@@ -270,17 +296,20 @@ def execute(spec: RunSpec, on_progress: Callable[[Progress], None] | None = None
         # on the real bench the road is paced, ungated, and stamps each setpoint with its play
         # time on the bench's clock, a lead ahead (the driver buffers and plays by stamp)
         gate = 0 if spec.hardware else contract.SAFETY_GATE_SAMPLES
-        road_params = dict(spec.road_params, wait_recorder=True, min_subscribers=subscribers,
-                           envelope_file=spec.envelope_file,
-                           answer_topic="feedback" if spec.hardware else "safety",
-                           wait_bench=not spec.hardware,
-                           # the bench's streams reach the supervisor and the recorder (and the
-                           # live Rerun bridge) from the first sample
-                           bench_stream_subscribers=0 if spec.hardware else
-                           2 + (spec.rerun is not None),
-                           lead_s=spec.lead_s if spec.hardware else 0.0,
-                           flow_window=0 if spec.realtime else spec.flow_window,
-                           gate_window=gate if spec.realtime else 0)  # fmt: skip
+        road_params = dict(
+            spec.road_params,
+            wait_recorder=True,
+            min_subscribers=subscribers,
+            envelope_file=spec.envelope_file,
+            answer_topic="feedback" if spec.hardware else "safety",
+            wait_bench=not spec.hardware,
+            # the bench's streams reach the supervisor and the recorder (and the
+            # live Rerun bridge) from the first sample
+            bench_stream_subscribers=0 if spec.hardware else 2 + (spec.rerun is not None),
+            lead_s=spec.lead_s if spec.hardware else 0.0,
+            flow_window=0 if spec.realtime else spec.flow_window,
+            gate_window=gate if spec.realtime else 0,
+        )
         road = procs.start("road", "vbench-road-node", _params("road_node", road_params))
         ended_early = ""  # a bench that died mid-run: its data is lost, the run incomplete
         while road.poll() is None:
@@ -314,8 +343,10 @@ def execute(spec: RunSpec, on_progress: Callable[[Progress], None] | None = None
         while time.monotonic() < deadline and sent is not None:
             rx = watcher.progress.received
             got = rx.get(contract.ACTUATOR_SETPOINT.name, 0)
-            bench = min(rx.get(t.name, 0) for t in (contract.ACTUATOR_FEEDBACK,
-                                                     contract.ACCELEROMETER, contract.DISPLACEMENT))
+            bench = min(
+                rx.get(t.name, 0)
+                for t in (contract.ACTUATOR_FEEDBACK, contract.ACCELEROMETER, contract.DISPLACEMENT)
+            )
             if got >= sent and (spec.hardware or bench >= sent):  # every bench stream, too
                 break
             time.sleep(0.05)
@@ -339,8 +370,9 @@ def execute(spec: RunSpec, on_progress: Callable[[Progress], None] | None = None
             ended_early += f": {sp - fb} of {sp} recorded setpoints have no bench sample"
             problems = [ended_early, *summary.get("problems", [])]
             reason = f"{ended_early}: {summary.get('outcome_reason', '')}"
-            summary.update(outcome="incomplete", clean=False, problems=problems,
-                           outcome_reason=reason)  # fmt: skip
+            summary.update(
+                outcome="incomplete", clean=False, problems=problems, outcome_reason=reason
+            )
         summary["bag"] = str(spec.bag)
         summary["wall_s"] = time.monotonic() - t_start
         summary["road_wall_s"] = t_road

@@ -55,8 +55,11 @@ class SupervisorNode(Node):
         lim, paced, lead = self.declare_parameters(
             "", [("limits_file", ""), ("paced", True), ("lead_s", 0.0)]
         )
-        self.sup = Supervisor(load_limits(lim.value or None), paced=bool(paced.value),
-                              lead_ns=round(float(lead.value) * 1e9))  # fmt: skip
+        self.sup = Supervisor(
+            load_limits(lim.value or None),
+            paced=bool(paced.value),
+            lead_ns=round(float(lead.value) * 1e9),
+        )
         self.running = False
         self.sums = {"accel": RunningRms(), "travel": RunningRms()}  # live RMS (m/s^2, m)
         self._lock = threading.Lock()
@@ -65,9 +68,10 @@ class SupervisorNode(Node):
             Bool, contract.ESTOP.name, rostypes.qos_profile(contract.ESTOP.qos)
         )
         self.status_pub = self.create_publisher(
-            DiagnosticArray, contract.STATUS_SUPERVISOR.name,
+            DiagnosticArray,
+            contract.STATUS_SUPERVISOR.name,
             rostypes.qos_profile(contract.STATUS_QOS),
-        )  # fmt: skip
+        )
         self.checked_pub = self.create_publisher(
             Time, contract.SAFETY_CHECKED.name, rostypes.qos_profile(contract.SAFETY_CHECKED.qos)
         )
@@ -89,9 +93,11 @@ class SupervisorNode(Node):
             Bool, contract.ESTOP.name, self._on_estop, rostypes.qos_profile(contract.ESTOP.qos)
         )
         self.create_subscription(
-            DiagnosticArray, contract.STATUS_ROAD.name, self._on_status,
+            DiagnosticArray,
+            contract.STATUS_ROAD.name,
+            self._on_status,
             rostypes.qos_profile(contract.STATUS_QOS),
-        )  # fmt: skip
+        )
         self.create_service(Trigger, RESET_SERVICE, self._on_reset)
         self.create_timer(0.01, self._check_stale)
         self._unnamed = 0
@@ -144,8 +150,11 @@ class SupervisorNode(Node):
         m = cdr.decode_joint_state(data)
         v = m.velocity[0] if m.velocity else 0.0
         with self._lock:
-            self._handle(self.sup.feedback(m.position[0], v, m.stamp_ns, time.monotonic(),
-                                           time.monotonic_ns()))  # fmt: skip
+            self._handle(
+                self.sup.feedback(
+                    m.position[0], v, m.stamp_ns, time.monotonic(), time.monotonic_ns()
+                )
+            )
 
     def _on_accel(self, data: bytes) -> None:
         stamp, _, d = cdr.decode_imu(data)
@@ -163,7 +172,12 @@ class SupervisorNode(Node):
             self.sums["travel"].add(wire - self.sup.limits.wire_offset_m)
             self._handle(
                 self.sup.displacement(
-                    wire, rod, flags[0] > 0.5, flags[1] > 0.5, m.stamp_ns, time.monotonic(),
+                    wire,
+                    rod,
+                    flags[0] > 0.5,
+                    flags[1] > 0.5,
+                    m.stamp_ns,
+                    time.monotonic(),
                     time.monotonic_ns(),
                 )
             )
@@ -202,14 +216,19 @@ class SupervisorNode(Node):
         self._unnamed = self._unnamed + 1 if unknown else 0
         if unknown and self._unnamed <= AUTHORITY_NAME_WAIT:
             return
-        nodes = [f"{i.node_namespace.rstrip('/')}/{i.node_name}"
-                 if i.node_name != "_NODE_NAME_UNKNOWN_"
-                 else "unnamed (endpoint " + "".join(f"{b:02x}" for b in i.endpoint_gid) + ")"
-                 for i in infos]  # fmt: skip
+        nodes = [
+            f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+            if i.node_name != "_NODE_NAME_UNKNOWN_"
+            else "unnamed (endpoint " + "".join(f"{b:02x}" for b in i.endpoint_gid) + ")"
+            for i in infos
+        ]
         with self._lock:
             sp = self.sup.last_stamp.get("setpoint")
-            self._handle(self.sup.authority(nodes, f"/{contract.ROAD_NODE}",
-                                            sp if sp is not None else time.time_ns()))
+            self._handle(
+                self.sup.authority(
+                    nodes, f"/{contract.ROAD_NODE}", sp if sp is not None else time.time_ns()
+                )
+            )
 
     def _on_reset(self, _req: Trigger.Request, resp: Trigger.Response) -> Trigger.Response:
         with self._lock:

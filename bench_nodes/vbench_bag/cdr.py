@@ -112,8 +112,10 @@ class JointStateCodec:
     ) -> bytes:
         """Serialized bytes (encapsulation header included)."""
         if (len(position), len(velocity), len(effort)) != self.counts:
-            raise CdrError(f"JointState arrays {(len(position), len(velocity), len(effort))} "
-                           f"do not match the layout {self.counts}")  # fmt: skip
+            raise CdrError(
+                f"JointState arrays {(len(position), len(velocity), len(effort))} "
+                f"do not match the layout {self.counts}"
+            )
         c = self._c
         args: list[object] = [c[0], sec, nanosec, c[1]]
         i = 2

@@ -15,8 +15,11 @@ def expand(paths: list[Path]) -> list[Path]:
     original, optimised), then any other bag in it by name."""
     out: list[Path] = []
     for p in paths:
-        subs = sorted(d for d in p.iterdir() if (d / "metadata.yaml").exists()) if (
-            p.is_dir() and not any(p.glob("*.mcap"))) else []  # fmt: skip
+        subs = (
+            sorted(d for d in p.iterdir() if (d / "metadata.yaml").exists())
+            if (p.is_dir() and not any(p.glob("*.mcap")))
+            else []
+        )
         out.extend(_campaign_order(p, subs) if subs else [p])
     return out
 

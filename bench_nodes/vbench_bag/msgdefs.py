@@ -21,10 +21,24 @@ from vbench_core.errors import VbenchError
 # local_message_definition_source.cpp: the field-type pattern and the primitive set it skips
 # (``wstring`` is not in it). Every match of the pattern over the raw .msg text is a field type.
 MSG_FIELD_TYPE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
-PRIMITIVES = frozenset({
-    "bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32",
-    "uint32", "int64", "uint64", "string",
-})  # fmt: skip
+PRIMITIVES = frozenset(
+    {
+        "bool",
+        "byte",
+        "char",
+        "float32",
+        "float64",
+        "int8",
+        "uint8",
+        "int16",
+        "uint16",
+        "int32",
+        "uint32",
+        "int64",
+        "uint64",
+        "string",
+    }
+)
 SEPARATOR = "=" * 80
 
 

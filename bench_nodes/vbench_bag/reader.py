@@ -88,8 +88,10 @@ def recovery_note(bag: Bag) -> str | None:
             lost = str(sum(json.loads(run.get("recovery", "{}")).get("lost", {}).values()))
         except (ValueError, AttributeError, TypeError):
             lost = "an unknown number of"
-    return (f"warning: '{bag.path}' was repaired by 'vbench bag recover': {lost} messages "
-            f"lost ({run.get('outcome_reason', '')})")  # fmt: skip
+    return (
+        f"warning: '{bag.path}' was repaired by 'vbench bag recover': {lost} messages "
+        f"lost ({run.get('outcome_reason', '')})"
+    )
 
 
 def require_constants(bag: Bag) -> None:
@@ -149,8 +151,9 @@ def _concat(arrays: list[np.ndarray]) -> np.ndarray:
     if arrays[0].ndim == 1:
         return np.concatenate(arrays)
     width = max(a.shape[1] for a in arrays)
-    return np.concatenate([np.pad(a, ((0, 0), (0, width - a.shape[1])),
-                                  constant_values=np.nan) for a in arrays])  # fmt: skip
+    return np.concatenate(
+        [np.pad(a, ((0, 0), (0, width - a.shape[1])), constant_values=np.nan) for a in arrays]
+    )
 
 
 def _custom_data(path: Path) -> dict[str, str]:
@@ -179,8 +182,9 @@ def _load_file(p: Path) -> tuple[dict[str, list[Rows | bytes]], dict[str, str]]:
                 raise BagReadError(f"'{p}' is not an MCAP file")
             problem = whole_file_crcs(fh)  # what recover's scan would also find
             if problem is not None:
-                raise BagReadError(f"'{p}' is truncated or corrupted ({problem}); "
-                                   f"run 'vbench bag recover'")  # fmt: skip
+                raise BagReadError(
+                    f"'{p}' is truncated or corrupted ({problem}); run 'vbench bag recover'"
+                )
             fh.seek(0)
             reader = make_reader(fh)
             header = reader.get_header()
@@ -197,8 +201,9 @@ def _load_file(p: Path) -> tuple[dict[str, list[Rows | bytes]], dict[str, str]]:
             for rec in reader.iter_metadata():
                 if rec.name == "vbench.run":
                     run = dict(rec.metadata)
-            if not summary.chunk_indexes and sum(summary.statistics.channel_message_counts.values()
-                                                 if summary.statistics else [1]):  # fmt: skip
+            if not summary.chunk_indexes and sum(
+                summary.statistics.channel_message_counts.values() if summary.statistics else [1]
+            ):
                 raise BagReadError(f"'{p}' has no chunk index (an unchunked MCAP): not supported")
             groups = _gather(fh, summary, {ids[t.name] for t in STREAMS})
     except BagReadError:
@@ -334,8 +339,9 @@ class Rows:
         """Bytes [off, off + nbytes) of every message, as an (n, nbytes) array: one fancy
         index over a view of the buffer as overlapping ``nbytes``-wide items, so each message
         is a single memcpy."""
-        items = np.ndarray((self.buf.size - nbytes + 1,), dtype=f"V{nbytes}", buffer=self.buf,
-                           strides=(1,))  # fmt: skip
+        items = np.ndarray(
+            (self.buf.size - nbytes + 1,), dtype=f"V{nbytes}", buffer=self.buf, strides=(1,)
+        )
         return items[self.start + off].view(np.uint8).reshape(-1, nbytes)
 
     @staticmethod
@@ -387,8 +393,11 @@ def _decode_rows(r: Rows, imu: bool) -> tuple[np.ndarray, dict[str, np.ndarray]]
     first = mat[0]
     var = np.zeros(r.size, dtype=bool)
     var[4:12] = True  # the stamp
-    spans = [(cdr.imu_doubles_offset(first.tobytes()), cdr.IMU_DOUBLES)] if imu else list(
-        cdr.joint_state_fields(first.tobytes()))  # fmt: skip
+    spans = (
+        [(cdr.imu_doubles_offset(first.tobytes()), cdr.IMU_DOUBLES)]
+        if imu
+        else list(cdr.joint_state_fields(first.tobytes()))
+    )
     for off, n in spans:
         var[off : off + 8 * n] = True
     const = np.concatenate(([0], (~var).astype(np.int8), [0]))

@@ -249,8 +249,10 @@ def _check_file(path: Path) -> FileCheck:
             )
     topics = {c.id: _topic(found, c.id) for c in found.channels.values()}
     kept_ch = found.kept()
-    lost = {topics[ch].name if ch in topics else f"channel {ch}": n
-            for ch, n in sorted(found.lost().items())}  # fmt: skip
+    lost = {
+        topics[ch].name if ch in topics else f"channel {ch}": n
+        for ch, n in sorted(found.lost().items())
+    }
     problems = list(found.problems)
     for ch in sorted(ch for ch in kept_ch if ch not in topics):
         problems.append(f"{kept_ch[ch]} messages on channel id {ch}, which has no channel record")
@@ -294,8 +296,11 @@ def _topic(found: Scan, channel_id: int) -> TopicInfo:
 
 def _records(found: Scan, name: str) -> list[tuple[int, dict[str, str]]]:
     """(file offset, key/values) of every metadata record called ``name``."""
-    return [(at, dict(m.metadata)) for at, m in zip(found.metadata_at, found.metadata,
-                                                    strict=True) if m.name == name]  # fmt: skip
+    return [
+        (at, dict(m.metadata))
+        for at, m in zip(found.metadata_at, found.metadata, strict=True)
+        if m.name == name
+    ]
 
 
 def _value_offsets(fh_bytes: bytes) -> dict[str, tuple[int, int]]:
@@ -313,8 +318,9 @@ def _value_offsets(fh_bytes: bytes) -> dict[str, tuple[int, int]]:
     return out
 
 
-def _prove_repair(found: Scan, bad_at: int, bad: dict[str, str], good: dict[str, str],
-                  keys: list[str]) -> bool:  # fmt: skip
+def _prove_repair(
+    found: Scan, bad_at: int, bad: dict[str, str], good: dict[str, str], keys: list[str]
+) -> bool:
     """Whether giving the record at ``bad_at`` the other copy's values of ``keys`` (same
     lengths) makes the data section CRC match: a proof of which copy was damaged."""
     with open(found.path, "rb") as fh:
@@ -379,12 +385,14 @@ def _custom_data(found: Scan, run: dict[str, str]) -> dict[str, str]:
     return run
 
 
-def _recovered_run(run: dict[str, str], verdict: dict[str, Any],
-                   constants: str) -> dict[str, str]:  # fmt: skip
+def _recovered_run(run: dict[str, str], verdict: dict[str, Any], constants: str) -> dict[str, str]:
     """The new ``vbench.run`` record: outcome ``recovered`` and what was lost."""
     info = dict(run)
-    recorded = run.get("outcome", "running") if not constants.startswith(("unknown", "agreed"))\
-        else "unknown (its record fails the data CRC)"  # fmt: skip
+    recorded = (
+        run.get("outcome", "running")
+        if not constants.startswith(("unknown", "agreed"))
+        else "unknown (its record fails the data CRC)"
+    )
     reasons = []
     if verdict["truncated"]:
         reasons.append("the recorder ended without closing the bag")
@@ -402,24 +410,30 @@ def _recovered_run(run: dict[str, str], verdict: dict[str, Any],
         recovered_messages=str(sum(verdict["messages"].values())),
         recovered_lost=str(sum(verdict["lost"].values())),
         run_constants=constants,
-        recovery=json.dumps({k: verdict[k] for k in
-                             ("messages", "lost", "lost_unknown", "truncated", "problems")}),
-    )  # fmt: skip
+        recovery=json.dumps(
+            {k: verdict[k] for k in ("messages", "lost", "lost_unknown", "truncated", "problems")}
+        ),
+    )
     if "integrity" in run:  # the recorder's report, no longer the whole truth
         try:
             integ = json.loads(run["integrity"])
         except json.JSONDecodeError:
             integ = {"recorded_integrity": run["integrity"]}
         if isinstance(integ, dict):
-            integ.update(clean=False, outcome="recovered",
-                         problems=list(integ.get("problems", [])) + reasons,
-                         counts=verdict["messages"], lost=verdict["lost"])  # fmt: skip
+            integ.update(
+                clean=False,
+                outcome="recovered",
+                problems=list(integ.get("problems", [])) + reasons,
+                counts=verdict["messages"],
+                lost=verdict["lost"],
+            )
             info["integrity"] = json.dumps(integ)
     return info
 
 
-def _repair(c: FileCheck, stats: dict[str, TopicStats], info: dict[str, str] | None,
-            unverified: set[str]) -> None:  # fmt: skip
+def _repair(
+    c: FileCheck, stats: dict[str, TopicStats], info: dict[str, str] | None, unverified: set[str]
+) -> None:
     """Write the repaired file and swap it in (steps 1-3 of the module docstring)."""
     path = c.path
     tmp = path.with_name(path.name + ".recovering")
@@ -435,8 +449,13 @@ def _repair(c: FileCheck, stats: dict[str, TopicStats], info: dict[str, str] | N
     os.replace(tmp, path)
 
 
-def _write(c: FileCheck, fh: Any, stats: dict[str, TopicStats], info: dict[str, str] | None,
-           unverified: set[str]) -> None:  # fmt: skip
+def _write(
+    c: FileCheck,
+    fh: Any,
+    stats: dict[str, TopicStats],
+    info: dict[str, str] | None,
+    unverified: set[str],
+) -> None:
     """Pass 2: copy what checks into a new MCAP."""
     found, topics = c.found, c.topics
     w = new_writer(fh, "vbench recover")
@@ -466,8 +485,7 @@ def _write(c: FileCheck, fh: Any, stats: dict[str, TopicStats], info: dict[str, 
             n = int.from_bytes(src.read(8), "little")
             for m in chunk_messages(src.read(n), check_crc=chunk.crc_fault is None):
                 if m.channel_id in cid:
-                    w.add_message(cid[m.channel_id], m.log_time, m.data, m.publish_time,
-                                  m.sequence)  # fmt: skip
+                    w.add_message(cid[m.channel_id], m.log_time, m.data, m.publish_time, m.sequence)
                     stats[topics[m.channel_id].name].add(m.log_time)
         for off in found.loose:
             src.seek(off + 1)
@@ -478,13 +496,22 @@ def _write(c: FileCheck, fh: Any, stats: dict[str, TopicStats], info: dict[str, 
                 stats[topics[m.channel_id].name].add(m.log_time)
     if info is not None:
         w.add_metadata(RUN_RECORD, info)
-        w.add_metadata(ROSBAG2_RECORD, {"serialized_metadata": yaml.safe_dump(
-            rosbag2_info(c.path.name, topics.values(), stats, info), sort_keys=False)})  # fmt: skip
+        w.add_metadata(
+            ROSBAG2_RECORD,
+            {
+                "serialized_metadata": yaml.safe_dump(
+                    rosbag2_info(c.path.name, topics.values(), stats, info), sort_keys=False
+                )
+            },
+        )
     w.finish()
 
 
-def _write_yaml(folder: Path, files: list[tuple[Path, dict[int, TopicInfo],
-                dict[str, TopicStats]]], custom: dict[str, str]) -> None:  # fmt: skip
+def _write_yaml(
+    folder: Path,
+    files: list[tuple[Path, dict[int, TopicInfo], dict[str, TopicStats]]],
+    custom: dict[str, str],
+) -> None:
     """Step 4: keep the old ``metadata.yaml`` as ``metadata.yaml.damaged`` (a hard link) and
     write the new one for every file of the bag."""
     per_file = [rosbag2_info(p.name, t.values(), s, custom) for p, t, s in files]
@@ -497,10 +524,14 @@ def _write_yaml(folder: Path, files: list[tuple[Path, dict[int, TopicInfo],
                 topics[name]["message_count"] += entry["message_count"]
             else:
                 topics[name] = dict(entry)
-    starts = [fi["starting_time"]["nanoseconds_since_epoch"] for fi in per_file
-              if fi["message_count"]]  # fmt: skip
-    ends = [fi["starting_time"]["nanoseconds_since_epoch"] + fi["duration"]["nanoseconds"]
-            for fi in per_file if fi["message_count"]]  # fmt: skip
+    starts = [
+        fi["starting_time"]["nanoseconds_since_epoch"] for fi in per_file if fi["message_count"]
+    ]
+    ends = [
+        fi["starting_time"]["nanoseconds_since_epoch"] + fi["duration"]["nanoseconds"]
+        for fi in per_file
+        if fi["message_count"]
+    ]
     start = min(starts) if starts else 0
     info.update(
         message_count=sum(fi["message_count"] for fi in per_file),

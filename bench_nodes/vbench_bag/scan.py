@@ -53,8 +53,15 @@ MAGIC = b"\x89MCAP0\r\n"
 OP_HEADER, OP_FOOTER, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE, OP_CHUNK = 1, 2, 3, 4, 5, 6
 OP_MESSAGE_INDEX, OP_CHUNK_INDEX, OP_ATTACHMENT, OP_ATTACHMENT_INDEX = 7, 8, 9, 10
 OP_STATISTICS, OP_METADATA, OP_METADATA_INDEX, OP_SUMMARY_OFFSET, OP_DATA_END = 11, 12, 13, 14, 15
-SUMMARY_OPS = {OP_SCHEMA, OP_CHANNEL, OP_CHUNK_INDEX, OP_ATTACHMENT_INDEX, OP_STATISTICS,
-               OP_METADATA_INDEX, OP_SUMMARY_OFFSET}  # fmt: skip
+SUMMARY_OPS = {
+    OP_SCHEMA,
+    OP_CHANNEL,
+    OP_CHUNK_INDEX,
+    OP_ATTACHMENT_INDEX,
+    OP_STATISTICS,
+    OP_METADATA_INDEX,
+    OP_SUMMARY_OFFSET,
+}
 MAX_RECORD = 256 * 1024 * 1024  # any non-chunk record longer than this is a damaged length
 _MSG_HEAD = struct.Struct("<HIQQ")  # channel id, sequence, log time, publish time
 _PARSE_ERRORS = (struct.error, ValueError, UnicodeDecodeError, EOFError, KeyError, IndexError)
@@ -120,8 +127,10 @@ class Scan:
             return None
         crc = self.data_crc_found
         for c in (*self.corrections, *extra):
-            crc ^= crc_change(bytes(a ^ b for a, b in zip(c.found, c.original, strict=True)),
-                              self.data_end - c.offset - len(c.found))  # fmt: skip
+            crc ^= crc_change(
+                bytes(a ^ b for a, b in zip(c.found, c.original, strict=True)),
+                self.data_end - c.offset - len(c.found),
+            )
         return crc == self.data_crc_written
 
     @property
@@ -263,8 +272,9 @@ def chunk_messages(body: bytes, check_crc: bool = True) -> Iterator[Message]:
     for op, _, rec in inner_records(records):
         if op == OP_MESSAGE:
             ch, seq, log, pub = _MSG_HEAD.unpack_from(rec)
-            yield Message(channel_id=ch, sequence=seq, log_time=log, publish_time=pub,
-                          data=rec[22:])  # fmt: skip
+            yield Message(
+                channel_id=ch, sequence=seq, log_time=log, publish_time=pub, data=rec[22:]
+            )
 
 
 def _check_chunk(scan: Scan, pos: int, body: bytes) -> ChunkCheck:
@@ -304,8 +314,9 @@ def _settle(scan: Scan, chunk: ChunkCheck | None) -> None:
     matched = chunk.index_ok and chunk.indexed == chunk.counts
     if matched and one_byte_apart(stored, computed):
         chunk.ok = True
-        scan.corrections.append(Correction(chunk.offset + 33, struct.pack("<I", stored),
-                                           struct.pack("<I", computed)))  # fmt: skip
+        scan.corrections.append(
+            Correction(chunk.offset + 33, struct.pack("<I", stored), struct.pack("<I", computed))
+        )
         scan.problems.append(
             f"chunk at byte {chunk.offset}: its CRC field is damaged (stored {stored:#010x}, "
             f"computed {computed:#010x}, one byte apart) while its {n} messages match their "
@@ -474,9 +485,12 @@ def scan(path: Path) -> Scan:
         out.data_end = data_end
         _mend_profile(out)
         if out.data_crc_ok() is False:
-            where = ("" if any(not c.ok for c in out.chunks) or out.problems else
-                     " while every chunk and index checks: a metadata record, attachment, "
-                     "schema or channel outside the chunks is damaged (none proven)")  # fmt: skip
+            where = (
+                ""
+                if any(not c.ok for c in out.chunks) or out.problems
+                else " while every chunk and index checks: a metadata record, attachment, "
+                "schema or channel outside the chunks is damaged (none proven)"
+            )
             out.problems.append(f"the data section fails its CRC{where}")
         if footer is not None and summary_start is not None:
             out.summary_ok = _summary_checks(fh, footer, summary_start, pos)
@@ -497,13 +511,15 @@ def _mend_profile(out: Scan) -> None:
     if out.profile and bytes_apart(out.profile.encode(), b"ros2") == 1:
         at = 8 + 9 + 4  # the profile string of the header record, after its length
         out.corrections.append(Correction(at, out.profile.encode(), b"ros2"))
-        out.problems.append(f"the header's profile is damaged ({out.profile!r}): 'ros2', as "
-                            "every schema is ros2msg")  # fmt: skip
+        out.problems.append(
+            f"the header's profile is damaged ({out.profile!r}): 'ros2', as every schema is ros2msg"
+        )
         out.profile = "ros2"
         return
     if not out.profile and ros2:
-        out.problems.append("the header record is damaged: profile taken as 'ros2', as every "
-                            "schema is ros2msg")  # fmt: skip
+        out.problems.append(
+            "the header record is damaged: profile taken as 'ros2', as every schema is ros2msg"
+        )
         out.profile = "ros2"
         return
     raise CorruptRecordError(f"'{out.path}' has no MCAP header")

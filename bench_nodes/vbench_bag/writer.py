@@ -173,9 +173,11 @@ class BagWriter:
                 topic.msg_type, "ros2msg", schema_text(topic.msg_type).encode()
             )
         self._ids[topic.name] = self._w.register_channel(
-            topic.name, topic.serialization_format, self._schemas[topic.msg_type],
+            topic.name,
+            topic.serialization_format,
+            self._schemas[topic.msg_type],
             channel_metadata(topic),
-        )  # fmt: skip
+        )
         self.topics[topic.name] = topic
         self.stats[topic.name] = TopicStats()
 
@@ -231,8 +233,7 @@ class BagWriter:
 def new_writer(fh: Any, library: str) -> Writer:
     """An MCAP writer as vbench bags use it: profile ``ros2``, zstd chunks, chunk and data
     section CRCs."""
-    w = Writer(fh, chunk_size=CHUNK_BYTES, compression=CompressionType.ZSTD,
-               enable_data_crcs=True)  # fmt: skip
+    w = Writer(fh, chunk_size=CHUNK_BYTES, compression=CompressionType.ZSTD, enable_data_crcs=True)
     w.start(profile="ros2", library=library)
     return w
 

@@ -1,2 +1,1 @@
-"""The ``vbench`` command: the composition root. It may import every floor; nothing imports it.
-"""
+"""The ``vbench`` command: the composition root. It may import every floor; nothing imports it."""

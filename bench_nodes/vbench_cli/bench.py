@@ -19,26 +19,45 @@ def register(sub: argparse._SubParsersAction) -> None:
     """Add ``vbench bench check``."""
     b = sub.add_parser("bench", help="bench driver tools")
     bsub = b.add_subparsers(dest="bench_command", required=True, parser_class=type(b))
-    c = bsub.add_parser("check", help="passively check a bench driver against the contract "
-                        "(nothing moves)")  # fmt: skip
-    c.add_argument("--domain-id", type=int, metavar="N",
-                   help="ROS domain of the bench (default: ROS_DOMAIN_ID)")  # fmt: skip
+    c = bsub.add_parser(
+        "check", help="passively check a bench driver against the contract (nothing moves)"
+    )
+    c.add_argument(
+        "--domain-id",
+        type=int,
+        metavar="N",
+        help="ROS domain of the bench (default: ROS_DOMAIN_ID)",
+    )
     c.add_argument("--duration-s", type=float, default=3.0, help="listening time (s)")
-    c.add_argument("--discovery-s", type=float, default=5.0,
-                   help="time to wait for the driver's publishers (s)")  # fmt: skip
-    c.add_argument("--lead-s", type=float, default=contract.SETPOINT_LEAD_S,
-                   help="the setpoint lead the clock check is held to (s)")  # fmt: skip
+    c.add_argument(
+        "--discovery-s",
+        type=float,
+        default=5.0,
+        help="time to wait for the driver's publishers (s)",
+    )
+    c.add_argument(
+        "--lead-s",
+        type=float,
+        default=contract.SETPOINT_LEAD_S,
+        help="the setpoint lead the clock check is held to (s)",
+    )
     c.add_argument("--json", action="store_true", help="machine-readable report on stdout")
     m = c.add_argument_group("move (the actuator moves)")
-    m.add_argument("--move", action="store_true",
-                   help="after the passive checks pass, play a small slow raised-cosine motion "
-                        "through the whole safety chain (a recorded hardware run) and measure "
-                        "setpoint-to-feedback latency and tracking error")  # fmt: skip
+    m.add_argument(
+        "--move",
+        action="store_true",
+        help="after the passive checks pass, play a small slow raised-cosine motion "
+        "through the whole safety chain (a recorded hardware run) and measure "
+        "setpoint-to-feedback latency and tracking error",
+    )
     m.add_argument("--amplitude-mm", type=float, default=1.0, help="motion amplitude (mm)")
     m.add_argument("--period-s", type=float, default=2.0, help="motion period (s)")
     m.add_argument("--move-s", type=float, default=6.0, help="motion length, whole periods (s)")
-    m.add_argument("--suspension", default="hp_original",
-                   help="suspension on the bench, for the run's metadata")  # fmt: skip
+    m.add_argument(
+        "--suspension",
+        default="hp_original",
+        help="suspension on the bench, for the run's metadata",
+    )
     m.add_argument("--out", type=Path, help="folder for the motion's bag (default: a temp folder)")
     c.set_defaults(func=cmd_check)
 
@@ -92,26 +111,58 @@ def _move(args: argparse.Namespace) -> list[Any]:
     out = args.out or Path(tempfile.mkdtemp(prefix="vbench-bench-check-"))
     out.mkdir(parents=True, exist_ok=True)
     bag = out / f"bench_check_move_{time.strftime('%Y%m%d-%H%M%S')}"
-    run_args = run_parser().parse_args([
-        "--hardware", "--realtime", "--suspension", args.suspension, "--road", "A",
-        "--speed-kmh", "10", "--duration-s", str(args.move_s), "--out", str(out),
-        "--lead-s", str(args.lead_s)])  # fmt: skip
+    run_args = run_parser().parse_args(
+        [
+            "--hardware",
+            "--realtime",
+            "--suspension",
+            args.suspension,
+            "--road",
+            "A",
+            "--speed-kmh",
+            "10",
+            "--duration-s",
+            str(args.move_s),
+            "--out",
+            str(out),
+            "--lead-s",
+            str(args.lead_s),
+        ]
+    )
     configure_network(run_args)
     spec = make_spec(road_class="A", speed_kmh=10, duration_s=args.move_s)
     rs = prepare(run_args, args.suspension, bag, spec)
     prof = raised_cosine_motion(amp, args.period_s, args.move_s, 1000)
     rs.road_params.update(motion_amplitude_m=amp, motion_period_s=args.period_s)
     rs.total_samples = 2 * ramp_samples(2.0, 1000) + prof.n_samples
-    rs.run_info.update(road=f"raised-cosine motion {args.amplitude_mm:g} mm, {args.period_s:g} s",
-                       road_class="", run_samples=str(prof.n_samples),
-                       purpose="vbench bench check --move")  # fmt: skip
+    rs.run_info.update(
+        road=f"raised-cosine motion {args.amplitude_mm:g} mm, {args.period_s:g} s",
+        road_class="",
+        run_samples=str(prof.n_samples),
+        purpose="vbench bench check --move",
+    )
     s = execute(rs)
     name = "/vbench/actuator/feedback"
-    done = Check(name, "motion", s["outcome"] == "completed", s["outcome"], "",
-                 f"{s.get('outcome_reason') or 'the motion ran to its end'}; bag {bag}")
+    done = Check(
+        name,
+        "motion",
+        s["outcome"] == "completed",
+        s["outcome"],
+        "",
+        f"{s.get('outcome_reason') or 'the motion ran to its end'}; bag {bag}",
+    )
     if s["outcome"] != "completed":
         return [done]
     b = load(bag)
     sp, fb = "/vbench/actuator/setpoint", name
-    return [done, *check_motion(b.stamps[sp], b.fields[sp]["position"][:, 0], b.stamps[fb],
-                                b.fields[fb]["position"][:, 0], amp, args.lead_s)]  # fmt: skip
+    return [
+        done,
+        *check_motion(
+            b.stamps[sp],
+            b.fields[sp]["position"][:, 0],
+            b.stamps[fb],
+            b.fields[fb]["position"][:, 0],
+            amp,
+            args.lead_s,
+        ),
+    ]

@@ -76,8 +76,12 @@ def register(sub: Any) -> None:
     it.add_argument("--iterations", type=int, default=6)
     it.add_argument("--out", type=Path, required=True, help="folder for the outputs (new)")
     it.add_argument("--gain", type=float, default=0.8, help="update gain g in (0, 1]")
-    it.add_argument("--first-gain", type=float, default=0.8,
-                    help="scale of drive 0, the inverse-FRF drive, in (0, 1] (default 0.8)")
+    it.add_argument(
+        "--first-gain",
+        type=float,
+        default=0.8,
+        help="scale of drive 0, the inverse-FRF drive, in (0, 1] (default 0.8)",
+    )
     it.add_argument("--goal", type=float, default=0.02, help="relative RMS error to stop at")
     it.add_argument("--band-lo-hz", type=float, default=0.3, help="inverse band low edge")
     it.add_argument("--band-hi-hz", type=float, default=20.0, help="inverse band high edge")
@@ -110,23 +114,32 @@ def cmd_make(args: argparse.Namespace) -> int:
     _new_file(args.out)
     env = load_envelope(args.envelope)
     if args.make_kind == "sweep":
-        asked = {"displacement": args.displacement_m, "velocity": args.velocity_mps,
-                 "acceleration": args.accel_mps2}  # fmt: skip
+        asked = {
+            "displacement": args.displacement_m,
+            "velocity": args.velocity_mps,
+            "acceleration": args.accel_mps2,
+        }
         q, a = next((q, a) for q, a in asked.items() if a is not None)
-        w, wd = sig.log_sweep(args.f_start_hz, args.f_stop_hz, args.duration_s, args.fs, a, q,
-                              env, args.fade_s)  # fmt: skip
+        w, wd = sig.log_sweep(
+            args.f_start_hz, args.f_stop_hz, args.duration_s, args.fs, a, q, env, args.fade_s
+        )
         what = f"log sweep {args.f_start_hz:g}-{args.f_stop_hz:g} Hz, {q} amplitude {a:g}"
     else:
         if args.seed < 0:
             raise ConfigError(f"--seed must be >= 0, got {args.seed}")
         band = (args.band_lo_hz, args.band_hi_hz, args.duration_s, args.fs, args.rms_m, args.seed)
-        w, wd = (sig.multisine(*band, slope=args.slope) if args.noise_kind == "multisine"
-                 else sig.pink_noise(*band))  # fmt: skip
+        w, wd = (
+            sig.multisine(*band, slope=args.slope)
+            if args.noise_kind == "multisine"
+            else sig.pink_noise(*band)
+        )
         what = f"{args.noise_kind} {args.band_lo_hz:g}-{args.band_hi_hz:g} Hz, RMS {args.rms_m:g} m"
     pre = require_drive(make_drive(w, wd, args.fs, what), env)
     write_drive(args.out, w, wd, args.fs)
-    print(f"wrote {args.out}: {w.size} samples at {args.fs} Hz ({what}); peak stroke "
-          f"{pre.peak_stroke_m * 1e3:.1f} mm, velocity {pre.peak_velocity_mps:.3f} m/s")
+    print(
+        f"wrote {args.out}: {w.size} samples at {args.fs} Hz ({what}); peak stroke "
+        f"{pre.peak_stroke_m * 1e3:.1f} mm, velocity {pre.peak_velocity_mps:.3f} m/s"
+    )
     return 0
 
 
@@ -150,8 +163,10 @@ def load_records(paths: list[Path], channel: str) -> list[Any]:
     """Records of bags (their run segments) or of simulate CSVs."""
     from analysis.frf import record_from_bag
 
-    return [_csv_record(p, channel) if p.suffix == ".csv" else record_from_bag(p, channel)[0]
-            for p in paths]  # fmt: skip
+    return [
+        _csv_record(p, channel) if p.suffix == ".csv" else record_from_bag(p, channel)[0]
+        for p in paths
+    ]
 
 
 def cmd_identify(args: argparse.Namespace) -> int:
@@ -162,17 +177,24 @@ def cmd_identify(args: argparse.Namespace) -> int:
     frf = identify(load_records(args.runs, args.response), channel_name(args.response), args.seg_s)
     save_frf(frf, args.out)
     good = frf.f_hz[frf.coherence > 0.9]
-    rep = {"frf": str(args.out), "channel": frf.channel, "unit": frf.unit, "fs_hz": frf.fs_hz,
-           "n_segments": frf.n_segments, "runs": [str(p) for p in args.runs],
-           "coherence_above_0.9_hz": [float(good.min()), float(good.max())] if good.size
-           else []}  # fmt: skip
+    rep = {
+        "frf": str(args.out),
+        "channel": frf.channel,
+        "unit": frf.unit,
+        "fs_hz": frf.fs_hz,
+        "n_segments": frf.n_segments,
+        "runs": [str(p) for p in args.runs],
+        "coherence_above_0.9_hz": [float(good.min()), float(good.max())] if good.size else [],
+    }
     if args.json:
         print(json.dumps(rep, indent=2))
     else:
         span = rep["coherence_above_0.9_hz"]
         where = f"{span[0]:g}-{span[1]:g} Hz" if span else "nowhere"
-        print(f"wrote {args.out}: H1 setpoint -> {frf.channel} {frf.unit}, {frf.n_segments} "
-              f"segments from {len(args.runs)} run(s); coherence > 0.9 within {where}")  # fmt: skip
+        print(
+            f"wrote {args.out}: H1 setpoint -> {frf.channel} {frf.unit}, {frf.n_segments} "
+            f"segments from {len(args.runs)} run(s); coherence > 0.9 within {where}"
+        )
     return 0
 
 
@@ -188,8 +210,9 @@ def read_target(path: Path, fs_hz: int) -> tuple[str, np.ndarray]:
     cols = read_columns(path, "target")
     others = [c for c in cols if c != "t_s"]
     if "t_s" not in cols or len(others) != 1:
-        raise ConfigError(f"target file '{path}': expected t_s and one channel column, got "
-                          f"{', '.join(cols)}")  # fmt: skip
+        raise ConfigError(
+            f"target file '{path}': expected t_s and one channel column, got {', '.join(cols)}"
+        )
     src = f"target file '{path}'"
     channel = channel_name(others[0])
     y = resample(cols[others[0]], sample_rate(cols["t_s"], src), fs_hz, src)
@@ -223,9 +246,15 @@ class OfflineBench:
         w, wd, _ = played(drive, a.ramp_in_s, a.ramp_out_s)
         r = simulate(self.veh, self.susp, w, wd, a.fs, self.act, self.sen, a.seed)
         rd = r.sensors
-        y = channel_from_sensors(channel, rd.accel_mps2[:, 2], rd.wire_m, rd.rod_m, a.fs,
-                                 self.veh.tyre_stiffness_n_per_m,
-                                 self.veh.tyre_damping_n_s_per_m)  # fmt: skip
+        y = channel_from_sensors(
+            channel,
+            rd.accel_mps2[:, 2],
+            rd.wire_m,
+            rd.rod_m,
+            a.fs,
+            self.veh.tyre_stiffness_n_per_m,
+            self.veh.tyre_damping_n_s_per_m,
+        )
         m_in = ramp_samples(a.ramp_in_s, a.fs)
         return y[m_in : m_in + drive.n_samples]
 
@@ -235,10 +264,27 @@ def _ros_play(args: argparse.Namespace, drive_file: Path, k: int, channel: str) 
     from analysis.frf import record_from_bag
 
     bags = args.out / "bags"
-    cmd = [str(Path(sys.executable).with_name("vbench")), "run", "--suspension", args.suspension,
-           "--drive", str(drive_file), "--out", str(bags), "--name", f"iteration_{k}",
-           "--seed", str(args.seed), "--fs", str(args.fs), "--ramp-in-s", str(args.ramp_in_s),
-           "--ramp-out-s", str(args.ramp_out_s), "--json"]  # fmt: skip
+    cmd = [
+        str(Path(sys.executable).with_name("vbench")),
+        "run",
+        "--suspension",
+        args.suspension,
+        "--drive",
+        str(drive_file),
+        "--out",
+        str(bags),
+        "--name",
+        f"iteration_{k}",
+        "--seed",
+        str(args.seed),
+        "--fs",
+        str(args.fs),
+        "--ramp-in-s",
+        str(args.ramp_in_s),
+        "--ramp-out-s",
+        str(args.ramp_out_s),
+        "--json",
+    ]
     if args.envelope:
         cmd += ["--envelope", str(args.envelope)]
     if args.safety:
@@ -276,8 +322,14 @@ def cmd_iterate(args: argparse.Namespace) -> int:
     frf = load_frf(args.frf)
     if frf.channel != channel:
         raise ConfigError(f"the FRF is to {frf.channel}, the target is {channel}")
-    settings = Settings(args.gain, (args.band_lo_hz, args.band_hi_hz), args.reg,
-                        args.iterations, args.goal, args.first_gain)  # fmt: skip
+    settings = Settings(
+        args.gain,
+        (args.band_lo_hz, args.band_hi_hz),
+        args.reg,
+        args.iterations,
+        args.goal,
+        args.first_gain,
+    )
     it = Iteration(target, args.fs, frf, settings)
     env = load_envelope(args.envelope)
     limits = load_limits(args.safety)
@@ -290,8 +342,7 @@ def cmd_iterate(args: argparse.Namespace) -> int:
     responses: list[np.ndarray] = []
     k = 0
     while True:
-        path = write_drive(args.out / f"drive_{k}.csv", it.displacement(k), it.velocity(k),
-                           args.fs)  # fmt: skip
+        path = write_drive(args.out / f"drive_{k}.csv", it.displacement(k), it.velocity(k), args.fs)
         drive = load_drive(path, args.fs)  # the file, as the road node will read it
         try:
             require_drive(drive, env, args.ramp_in_s, args.ramp_out_s, limits)
@@ -308,8 +359,9 @@ def cmd_iterate(args: argparse.Namespace) -> int:
                 break
         responses.append(y)
         more = it.update(y)
-        rows.append({"rms_error": it.errors[-1], "drive": str(path), "bag": bag,
-                     "sha256": drive.sha256})  # fmt: skip
+        rows.append(
+            {"rms_error": it.errors[-1], "drive": str(path), "bag": bag, "sha256": drive.sha256}
+        )
         if not args.json:
             print(f"iteration {k}: relative RMS error {it.errors[-1]:.4f}", file=sys.stderr)
         if not more:
@@ -323,15 +375,23 @@ def cmd_iterate(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(rep, indent=2))
     else:
-        print(f"{len(rows)} iteration(s); best {best}: relative RMS error "
-              f"{rep['final_rms_error']:.4f}; PSD within {rep['psd_max_abs_db']:.2f} dB over "
-              f"{PSD_BAND_HZ[0]:g}-{PSD_BAND_HZ[1]:g} Hz; {it.stop_reason}")  # fmt: skip
+        print(
+            f"{len(rows)} iteration(s); best {best}: relative RMS error "
+            f"{rep['final_rms_error']:.4f}; PSD within {rep['psd_max_abs_db']:.2f} dB over "
+            f"{PSD_BAND_HZ[0]:g}-{PSD_BAND_HZ[1]:g} Hz; {it.stop_reason}"
+        )
         print(f"report: {rep['report']}")
     return 0 if rep["converged"] else EXIT_NOT_CONVERGED
 
 
-def _report(args: argparse.Namespace, it: Any, channel: str, target: np.ndarray,
-            best_y: np.ndarray, rows: list[dict[str, Any]]) -> dict[str, Any]:  # fmt: skip
+def _report(
+    args: argparse.Namespace,
+    it: Any,
+    channel: str,
+    target: np.ndarray,
+    best_y: np.ndarray,
+    rows: list[dict[str, Any]],
+) -> dict[str, Any]:
     """Write errors.csv, report.md and the overlay figures; return the JSON summary."""
     from analysis.drive_iteration import rel_rms_error
     from analysis.frf import CHANNELS
@@ -350,30 +410,54 @@ def _report(args: argparse.Namespace, it: Any, channel: str, target: np.ndarray,
     )
     fig = _figures(args.out, target, best_y, fs, f, p_t, p_y, channel)
     unit = CHANNELS[channel][1]
-    md = [f"# Drive iteration: {args.suspension}, target {args.target.name} ({channel}, {unit})",
-          "", f"Mode: {'offline (simulator)' if args.offline else 'vbench run --drive'}; "
-          f"gain {args.gain:g}; inverse band {args.band_lo_hz:g}-{args.band_hi_hz:g} Hz; "
-          f"regularisation {args.reg:g}; FRF {args.frf}.", "",
-          "| iteration | relative RMS error |", "|---|---|",
-          *[f"| {i}{' (best)' if i == best else ''} | {e:.4f} |" for i, e in enumerate(it.errors)],
-          "", f"Stopped: {it.stop_reason}.", "",
-          f"PSD of the response against the target over {PSD_BAND_HZ[0]:g}-{PSD_BAND_HZ[1]:g} "
-          f"Hz: within {abs(db[i_db]):.2f} dB (largest at {f[sel][i_db]:.3g} Hz).", "",
-          f"![overlay]({fig.name})", ""]  # fmt: skip
+    md = [
+        f"# Drive iteration: {args.suspension}, target {args.target.name} ({channel}, {unit})",
+        "",
+        f"Mode: {'offline (simulator)' if args.offline else 'vbench run --drive'}; "
+        f"gain {args.gain:g}; inverse band {args.band_lo_hz:g}-{args.band_hi_hz:g} Hz; "
+        f"regularisation {args.reg:g}; FRF {args.frf}.",
+        "",
+        "| iteration | relative RMS error |",
+        "|---|---|",
+        *[f"| {i}{' (best)' if i == best else ''} | {e:.4f} |" for i, e in enumerate(it.errors)],
+        "",
+        f"Stopped: {it.stop_reason}.",
+        "",
+        f"PSD of the response against the target over {PSD_BAND_HZ[0]:g}-{PSD_BAND_HZ[1]:g} "
+        f"Hz: within {abs(db[i_db]):.2f} dB (largest at {f[sel][i_db]:.3g} Hz).",
+        "",
+        f"![overlay]({fig.name})",
+        "",
+    ]
     report = args.out / "report.md"
     report.write_text("\n".join(md))
     return {
-        "target": str(args.target), "channel": channel, "suspension": args.suspension,
+        "target": str(args.target),
+        "channel": channel,
+        "suspension": args.suspension,
         "mode": "offline" if args.offline else ("hardware" if args.hardware else "ros"),
-        "iterations": rows, "best_iteration": best, "best_drive": str(args.out / "best_drive.csv"),
-        "final_rms_error": final, "converged": final <= args.goal,
-        "stop_reason": it.stop_reason, "psd_max_abs_db": float(abs(db[i_db])),
-        "psd_band_hz": list(PSD_BAND_HZ), "report": str(report),
-    }  # fmt: skip
+        "iterations": rows,
+        "best_iteration": best,
+        "best_drive": str(args.out / "best_drive.csv"),
+        "final_rms_error": final,
+        "converged": final <= args.goal,
+        "stop_reason": it.stop_reason,
+        "psd_max_abs_db": float(abs(db[i_db])),
+        "psd_band_hz": list(PSD_BAND_HZ),
+        "report": str(report),
+    }
 
 
-def _figures(out: Path, target: np.ndarray, y: np.ndarray, fs: int, f: np.ndarray,
-             p_t: np.ndarray, p_y: np.ndarray, channel: str) -> Path:  # fmt: skip
+def _figures(
+    out: Path,
+    target: np.ndarray,
+    y: np.ndarray,
+    fs: int,
+    f: np.ndarray,
+    p_t: np.ndarray,
+    p_y: np.ndarray,
+    channel: str,
+) -> Path:
     import matplotlib
 
     matplotlib.use("Agg")

@@ -34,29 +34,44 @@ BENCH_ZDT = Path(__file__).resolve().parents[3] / "analysis" / "bench" / "bench_
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``optimise`` command group (``suspension``, ``bench-zdt``)."""
     opt = sub.add_parser("optimise", help="multi-objective optimisation (NSGA-II)")
-    osub = opt.add_subparsers(dest="problem", required=True, parser_class=type(opt),
-                              metavar="{suspension,bench-zdt}")  # fmt: skip
+    osub = opt.add_subparsers(
+        dest="problem", required=True, parser_class=type(opt), metavar="{suspension,bench-zdt}"
+    )
     p = osub.add_parser("suspension", help="hydro-pneumatic strut, Table 3 on class D, 40 km/h")
     p.add_argument("--pop", type=int, default=200, help="population size (default 200)")
     p.add_argument("--generations", type=int, default=200, help="generations (default 200)")
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--seed", type=int, default=1, help="optimiser seed (default 1)")
-    p.add_argument("--algorithm", choices=("improved", "nsga2"), default="improved",
-                   help="improved NSGA-II of section 2.4 (default) or classic NSGA-II")  # fmt: skip
-    p.add_argument("--survival", choices=("pruning", "crowding"), default="pruning",
-                   help="cut of the last front: pruning (default) or the paper's one-pass "
-                        "crowding")  # fmt: skip
-    p.add_argument("--roads", type=int, metavar="N",
-                   help="road realisations per speed (seeds from the first configured one, "
-                        "default 101, upwards; default 2)")  # fmt: skip
+    p.add_argument(
+        "--algorithm",
+        choices=("improved", "nsga2"),
+        default="improved",
+        help="improved NSGA-II of section 2.4 (default) or classic NSGA-II",
+    )
+    p.add_argument(
+        "--survival",
+        choices=("pruning", "crowding"),
+        default="pruning",
+        help="cut of the last front: pruning (default) or the paper's one-pass crowding",
+    )
+    p.add_argument(
+        "--roads",
+        type=int,
+        metavar="N",
+        help="road realisations per speed (seeds from the first configured one, "
+        "default 101, upwards; default 2)",
+    )
     p.add_argument(
         "--speeds-kmh",
         metavar="LIST",
         help="comma-separated speeds (km/h) every design drives at (default: the study's 40)",
     )
-    p.add_argument("--sprung-mass-kg", metavar="LIST",
-                   help="comma-separated sprung masses (kg) a wheel carries, full to empty "
-                        "tank (default: the vehicle's 2400)")  # fmt: skip
+    p.add_argument(
+        "--sprung-mass-kg",
+        metavar="LIST",
+        help="comma-separated sprung masses (kg) a wheel carries, full to empty "
+        "tank (default: the vehicle's 2400)",
+    )
     where = p.add_mutually_exclusive_group()
     where.add_argument(
         "--workers",
@@ -70,17 +85,29 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="evaluate on a running Dask cluster (e.g. tcp://host:8786)",
     )
     p.add_argument("--resume", type=Path, metavar="FILE", help="continue from a resume.npz")
-    p.add_argument("--config", type=Path, metavar="YAML",
-                   help="problem overrides: bounds, wall_margin_mm, road (see "
-                        "analysis.design.suspension_opt.load_problem_spec)")  # fmt: skip
+    p.add_argument(
+        "--config",
+        type=Path,
+        metavar="YAML",
+        help="problem overrides: bounds, wall_margin_mm, road (see "
+        "analysis.design.suspension_opt.load_problem_spec)",
+    )
     p.add_argument("--k", type=int, default=3, help="K-means clusters (default 3, section 3.2.2)")
-    p.add_argument("--priority", choices=("balanced", "comfort"), default="balanced",
-                   help="compromise rule: cluster nearest the ideal acceleration/deflection "
-                        "(default) or the lowest-acceleration cluster")  # fmt: skip
+    p.add_argument(
+        "--priority",
+        choices=("balanced", "comfort"),
+        default="balanced",
+        help="compromise rule: cluster nearest the ideal acceleration/deflection "
+        "(default) or the lowest-acceleration cluster",
+    )
     p.set_defaults(func=cmd_suspension)
     # prefix "+": every argument, --help included, is bench_zdt.py's own
-    z = osub.add_parser("bench-zdt", add_help=False, prefix_chars="+",
-                        help="ZDT benchmark of the optimiser (its own arguments)")  # fmt: skip
+    z = osub.add_parser(
+        "bench-zdt",
+        add_help=False,
+        prefix_chars="+",
+        help="ZDT benchmark of the optimiser (its own arguments)",
+    )
     z.add_argument("args", nargs="*", help="passed to analysis/bench/bench_zdt.py")
     z.set_defaults(func=cmd_bench_zdt)
 
@@ -205,9 +232,12 @@ def cmd_suspension(args: argparse.Namespace) -> int:
     r = spec.road
     masses = spec.sprung_masses_kg or (problem.vehicle.sprung_mass_kg,)
     where = (
-        f"{args.workers} local Dask worker(s)" if args.workers
-        else f"Dask at {args.scheduler}" if args.scheduler else "in-process"
-    )  # fmt: skip
+        f"{args.workers} local Dask worker(s)"
+        if args.workers
+        else f"Dask at {args.scheduler}"
+        if args.scheduler
+        else "in-process"
+    )
     print(
         f"suspension: {len(r.seeds)} road(s) {r.road_class} at "
         f"{', '.join(f'{v:g}' for v in r.speeds_kmh)} km/h, sprung mass "
@@ -252,8 +282,10 @@ def cmd_suspension(args: argparse.Namespace) -> int:
     _save_atomic(res, ckpt)  # also when no generation ran (0, or resumed at its end)
     summary = finish(problem, res, args.out, args.k, args.seed, args.priority)
     print(summary)
-    print(f"wrote {', '.join(OUTPUTS)} and {CHECKPOINT} to {args.out}/ "
-          f"({time.perf_counter() - t0:.1f} s)")  # fmt: skip
+    print(
+        f"wrote {', '.join(OUTPUTS)} and {CHECKPOINT} to {args.out}/ "
+        f"({time.perf_counter() - t0:.1f} s)"
+    )
     return 0
 
 
@@ -297,23 +329,28 @@ def finish(problem: Any, res: Any, out: Path, k: int, seed: int, priority: str =
     so.write_clusters_csv(out / "clusters.csv", cl, comp, X, F, ref_f)
     so.plot_front(out / "front.png", F, cl.labels, ref_f, comp.index, ev_r.F[0])
     rel, rel_r = F[comp.index] / ref_f, ev_r.F[0] / ref_f
-    header = "\n".join([
-        "Hydro-pneumatic strut chosen by `vbench optimise suspension` "
-        "(analysis.design.suspension_opt):",
-        f"cluster {comp.cluster} of {k_eff} (K-means on the normalised front, '{priority}' "
-        "compromise), the member nearest its centre,",
-        "rounded to Table 7's grid (V0 0.5 L, d2 and d1 5 mm, dz and dj 0.5 mm): of its "
-        f"{len(corners)} neighbouring grid corners, the best feasible by the same rule.",
-        "Front point: " + ", ".join(f"{n} {v:.4g}" for n, v in
-                                    zip(so.VARIABLES, x_best, strict=True)),
-        "On the optimisation roads, relative to hp_original: front point "
-        + "/".join(f"{v:.3f}" for v in rel) + ", rounded " + "/".join(f"{v:.3f}" for v in rel_r)
-        + " (accel/deflection/tyre load);",
-        "rounded design feasible: " + ("yes" if np.all(ev_r.G <= 0.0) else "NO")
-        + f"; peak deflection {ev_r.peak_deflection_m[0] * 1e3:.1f} mm.",
-        f"Problem {so.as_nsga2_problem(problem).name}, {res.algorithm}, pop {res.pop_size}, "
-        f"{res.generation} generations.",
-    ])  # fmt: skip
+    header = "\n".join(
+        [
+            "Hydro-pneumatic strut chosen by `vbench optimise suspension` "
+            "(analysis.design.suspension_opt):",
+            f"cluster {comp.cluster} of {k_eff} (K-means on the normalised front, '{priority}' "
+            "compromise), the member nearest its centre,",
+            "rounded to Table 7's grid (V0 0.5 L, d2 and d1 5 mm, dz and dj 0.5 mm): of its "
+            f"{len(corners)} neighbouring grid corners, the best feasible by the same rule.",
+            "Front point: "
+            + ", ".join(f"{n} {v:.4g}" for n, v in zip(so.VARIABLES, x_best, strict=True)),
+            "On the optimisation roads, relative to hp_original: front point "
+            + "/".join(f"{v:.3f}" for v in rel)
+            + ", rounded "
+            + "/".join(f"{v:.3f}" for v in rel_r)
+            + " (accel/deflection/tyre load);",
+            "rounded design feasible: "
+            + ("yes" if np.all(ev_r.G <= 0.0) else "NO")
+            + f"; peak deflection {ev_r.peak_deflection_m[0] * 1e3:.1f} mm.",
+            f"Problem {so.as_nsga2_problem(problem).name}, {res.algorithm}, pop {res.pop_size}, "
+            f"{res.generation} generations.",
+        ]
+    )
     text = so.design_yaml(x_round, problem.base, header)
     with (out / "chosen.yaml").open("x") as fh:
         fh.write(text)
@@ -325,10 +362,16 @@ def finish(problem: Any, res: Any, out: Path, k: int, seed: int, priority: str =
             + "/".join(f"{v:.3f}" for v in comp.centre_objectives[j] / ref_f)
             + mark
         )
-    lines.append("chosen: " + ", ".join(f"{n} {v:.4g}" for n, v in
-                                        zip(so.VARIABLES, x_best, strict=True))
-                 + " -> rounded " + ", ".join(f"{v:g}" for v in x_round))  # fmt: skip
-    lines.append("relative to hp_original (accel/deflection/tyre): front point "
-                 + "/".join(f"{v:.3f}" for v in rel) + ", rounded "
-                 + "/".join(f"{v:.3f}" for v in rel_r))  # fmt: skip
+    lines.append(
+        "chosen: "
+        + ", ".join(f"{n} {v:.4g}" for n, v in zip(so.VARIABLES, x_best, strict=True))
+        + " -> rounded "
+        + ", ".join(f"{v:g}" for v in x_round)
+    )
+    lines.append(
+        "relative to hp_original (accel/deflection/tyre): front point "
+        + "/".join(f"{v:.3f}" for v in rel)
+        + ", rounded "
+        + "/".join(f"{v:.3f}" for v in rel_r)
+    )
     return "\n".join(lines)

@@ -14,21 +14,37 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("bag", type=Path, help="bag folder or .mcap")
     p.add_argument("--rate", type=float, default=1.0, help="speed factor (default 1)")
     p.add_argument("--loop", action="store_true", help="repeat until Ctrl-C")
-    p.add_argument("--topics", nargs="+", metavar="T",
-                   help="topics to replay (default: all but /vbench/estop, never replayed "
-                        "unless named)")  # fmt: skip
-    p.add_argument("--start-s", type=float, default=0.0, help="window start after the first "
-                   "message (s, bag time)")  # fmt: skip
+    p.add_argument(
+        "--topics",
+        nargs="+",
+        metavar="T",
+        help="topics to replay (default: all but /vbench/estop, never replayed unless named)",
+    )
+    p.add_argument(
+        "--start-s",
+        type=float,
+        default=0.0,
+        help="window start after the first message (s, bag time)",
+    )
     p.add_argument("--duration-s", type=float, help="window length (s, bag time; default: all)")
     p.add_argument("--clock", action="store_true", help="publish /clock at 100 Hz (bag time)")
-    p.add_argument("--wait-subscribers", type=int, default=0, metavar="N",
-                   help="wait until every topic has N subscribers (default 0)")  # fmt: skip
+    p.add_argument(
+        "--wait-subscribers",
+        type=int,
+        default=0,
+        metavar="N",
+        help="wait until every topic has N subscribers (default 0)",
+    )
     p.add_argument("--wait-timeout-s", type=float, default=30.0, help="for --wait-subscribers")
-    p.add_argument("--to-actuator", action="store_true",
-                   help="republish setpoints on the live actuator topic (refused while a "
-                        "bench publishes feedback; default: the replay namespace)")  # fmt: skip
-    p.add_argument("--network", action="store_true",
-                   help="discover over the network (default: localhost only)")
+    p.add_argument(
+        "--to-actuator",
+        action="store_true",
+        help="republish setpoints on the live actuator topic (refused while a "
+        "bench publishes feedback; default: the replay namespace)",
+    )
+    p.add_argument(
+        "--network", action="store_true", help="discover over the network (default: localhost only)"
+    )
     p.set_defaults(func=cmd_replay)
 
 
@@ -55,7 +71,17 @@ def cmd_replay(args: argparse.Namespace) -> int:
     if args.network:
         print("vbench replay: --network: discovering over the network", file=sys.stderr)
 
-    return node.main(node.ros_argv(
-        args.bag, rate=args.rate, loop=args.loop, topics=args.topics, start_s=args.start_s,
-        duration_s=args.duration_s, clock=args.clock, wait_subscribers=args.wait_subscribers,
-        wait_timeout_s=args.wait_timeout_s, to_actuator=args.to_actuator))  # fmt: skip
+    return node.main(
+        node.ros_argv(
+            args.bag,
+            rate=args.rate,
+            loop=args.loop,
+            topics=args.topics,
+            start_s=args.start_s,
+            duration_s=args.duration_s,
+            clock=args.clock,
+            wait_subscribers=args.wait_subscribers,
+            wait_timeout_s=args.wait_timeout_s,
+            to_actuator=args.to_actuator,
+        )
+    )

@@ -38,10 +38,12 @@ def add_road_args(p: argparse.ArgumentParser, *, fs: bool = True, required: bool
     g.add_argument("--seed", type=int, default=1, help="road seed (default 1)")
     g.add_argument("--method", choices=METHODS, default="spectral", help="generator")
     g.add_argument("--highpass-hz", type=float, help="zero-phase 2nd-order high-pass corner")
-    g.add_argument("--band-lo", type=float, default=iso8608.BAND_CPM[0],
-                   help="band low limit (cycles/m)")  # fmt: skip
-    g.add_argument("--band-hi", type=float, default=iso8608.BAND_CPM[1],
-                   help="band high limit (cycles/m)")  # fmt: skip
+    g.add_argument(
+        "--band-lo", type=float, default=iso8608.BAND_CPM[0], help="band low limit (cycles/m)"
+    )
+    g.add_argument(
+        "--band-hi", type=float, default=iso8608.BAND_CPM[1], help="band high limit (cycles/m)"
+    )
     if fs:
         g.add_argument("--fs", type=int, default=1000, help="sample rate (Hz, default 1000)")
     a = p.add_argument_group("actuator")
@@ -72,8 +74,11 @@ def spec_from_args(args: argparse.Namespace) -> RoadSpec:
 
 def refuse_road_with_drive(args: argparse.Namespace) -> None:
     """A ``--drive`` file stands for the whole road: refuse road arguments beside it."""
-    given = [n for n in ("road_class", "gd_n0", "speed_kmh", "duration_s")
-             if getattr(args, n, None) is not None]  # fmt: skip
+    given = [
+        n
+        for n in ("road_class", "gd_n0", "speed_kmh", "duration_s")
+        if getattr(args, n, None) is not None
+    ]
     if getattr(args, "drive", None) is not None and given:
         flag = {"road_class": "--class", "gd_n0": "--gd-n0"}.get(given[0], "--" + given[0])
         raise ConfigError(f"--drive plays a file: {flag.replace('_', '-')} does not apply")
@@ -107,9 +112,11 @@ def _short_record(spec: RoadSpec) -> list[str]:
     length_m = spec.speed_mps * spec.duration_s
     if length_m * spec.n_lo >= 1.0:
         return []
-    return [f"the record ({length_m:.1f} m of road) is shorter than the band's longest "
-            f"wavelength (1/n_lo = {1.0 / spec.n_lo:.1f} m): the wavelengths beyond it are "
-            "missing, so its in-band sigma is below the standard's"]  # fmt: skip
+    return [
+        f"the record ({length_m:.1f} m of road) is shorter than the band's longest "
+        f"wavelength (1/n_lo = {1.0 / spec.n_lo:.1f} m): the wavelengths beyond it are "
+        "missing, so its in-band sigma is below the standard's"
+    ]
 
 
 def road_report(args: argparse.Namespace) -> tuple[dict[str, Any], RoadProfile, RoadProfile]:
@@ -123,8 +130,9 @@ def road_report(args: argparse.Namespace) -> tuple[dict[str, Any], RoadProfile, 
     prof = iso_prof if spec.highpass_hz is None else generate(spec, args.fs, args.seed)
     u = spec.speed_mps
     try:
-        fit: iso8608.IsoFit | None = iso8608.fit(iso_prof.w_m, args.fs, u, (spec.n_lo, spec.n_hi),
-                                                 seg_s=fit_segment_s(spec))  # fmt: skip
+        fit: iso8608.IsoFit | None = iso8608.fit(
+            iso_prof.w_m, args.fs, u, (spec.n_lo, spec.n_hi), seg_s=fit_segment_s(spec)
+        )
         fit_error = ""
     except ValueError as exc:  # a record too short for the fit: say so, report the rest
         fit, fit_error = None, str(exc)
@@ -192,9 +200,12 @@ def _format_check(r: dict[str, Any]) -> str:
         + (f", high-pass {r['highpass_hz']:g} Hz" if r["highpass_hz"] else ""),
         f"sigma      in band {r['sigma_band_m'] * 1e3:.2f} mm vs ISO "
         f"{r['sigma_iso_m'] * 1e3:.2f} mm ({(ratio - 1) * 100:+.2f} %)",
-        (f"fit        Gd(n0) {r['fitted_gd_n0_m3'] * 1e6:.1f}e-6 m^3, w {r['fitted_w']:.3f}"
-         f" -> class {r['fitted_class']}" if r["fitted_class"] else
-         f"fit        none: {r['fit_error']}"),
+        (
+            f"fit        Gd(n0) {r['fitted_gd_n0_m3'] * 1e6:.1f}e-6 m^3, w {r['fitted_w']:.3f}"
+            f" -> class {r['fitted_class']}"
+            if r["fitted_class"]
+            else f"fit        none: {r['fit_error']}"
+        ),
         f"stroke     peak {r['peak_stroke_m'] * 1e3:.1f} mm of +/-{e['stroke_m'] * 1e3:.0f} mm",
         f"velocity   peak {r['peak_velocity_mps']:.3f} m/s of {e['velocity_mps']:g} m/s",
         f"accel      peak {r['peak_accel_mps2']:.1f} m/s^2 of {e['acceleration_mps2']:g} m/s^2",

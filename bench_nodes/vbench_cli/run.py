@@ -32,10 +32,14 @@ def register(sub: Any) -> None:
     b = sub.add_parser("bag", help="bag tools")
     bsub = b.add_subparsers(dest="bag_command", required=True, parser_class=type(b))
     rec = bsub.add_parser("recover", help="check a bag and repair it after a crash or damage")
-    rec.add_argument("bag", type=Path,
-                     help="a bag folder (metadata.yaml and its .mcap files) or one .mcap file")
-    rec.add_argument("--json", action="store_true",
-                     help="print the verdict as JSON: kept and lost per topic, problems, files")
+    rec.add_argument(
+        "bag", type=Path, help="a bag folder (metadata.yaml and its .mcap files) or one .mcap file"
+    )
+    rec.add_argument(
+        "--json",
+        action="store_true",
+        help="print the verdict as JSON: kept and lost per topic, problems, files",
+    )
     rec.set_defaults(func=cmd_recover)
 
 
@@ -44,8 +48,11 @@ def _run_command_args(r: argparse.ArgumentParser) -> None:
     r.add_argument("--suspension", required=True, help="shipped name or YAML path")
     r.add_argument("--out", type=Path, default=Path("bags"), help="folder for the bag")
     r.add_argument("--name", help="bag name (default: suspension, road and time)")
-    r.add_argument("--drive", type=Path, help="play this drive file (t_s,w_m[,w_dot_mps]) "
-                   "instead of a generated road")  # fmt: skip
+    r.add_argument(
+        "--drive",
+        type=Path,
+        help="play this drive file (t_s,w_m[,w_dot_mps]) instead of a generated road",
+    )
     _run_args(r)
     add_road_args(r, required=False)
 
@@ -62,39 +69,70 @@ def _run_args(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("bench")
     g.add_argument("--hardware", action="store_true", help="drive the real bench (no sim)")
     g.add_argument("--realtime", action="store_true", help="pace by the 1 kHz sample clock")
-    g.add_argument("--flow-window", type=int, default=None,
-                   help="accelerated lockstep: samples ahead of the safety check, which bounds "
-                        f"the trip latency (default {contract.SAFETY_GATE_SAMPLES})")  # fmt: skip
-    g.add_argument("--domain-id", type=int, metavar="N",
-                   help="ROS domain of the run (required with --hardware unless ROS_DOMAIN_ID "
-                        "is set)")  # fmt: skip
-    g.add_argument("--network", action="store_true",
-                   help="simulated run: discover over the network (default: localhost only, "
-                        "so a rehearsal can never reach a real bench)")  # fmt: skip
-    g.add_argument("--lead-s", type=float, default=contract.SETPOINT_LEAD_S,
-                   help="hardware: setpoints are stamped this far ahead of the bench's clock "
-                        "and played by stamp (s, default %(default)s)")  # fmt: skip
+    g.add_argument(
+        "--flow-window",
+        type=int,
+        default=None,
+        help="accelerated lockstep: samples ahead of the safety check, which bounds "
+        f"the trip latency (default {contract.SAFETY_GATE_SAMPLES})",
+    )
+    g.add_argument(
+        "--domain-id",
+        type=int,
+        metavar="N",
+        help="ROS domain of the run (required with --hardware unless ROS_DOMAIN_ID is set)",
+    )
+    g.add_argument(
+        "--network",
+        action="store_true",
+        help="simulated run: discover over the network (default: localhost only, "
+        "so a rehearsal can never reach a real bench)",
+    )
+    g.add_argument(
+        "--lead-s",
+        type=float,
+        default=contract.SETPOINT_LEAD_S,
+        help="hardware: setpoints are stamped this far ahead of the bench's clock "
+        "and played by stamp (s, default %(default)s)",
+    )
     g.add_argument("--safety", type=Path, help="safety limits YAML (default: shipped)")
     g.add_argument("--vehicle", type=Path, help="vehicle YAML (simulation)")
     g.add_argument("--actuator-config", type=Path, help="actuator YAML (simulation)")
     g.add_argument("--sensors", type=Path, help="sensors YAML (simulation)")
     g.add_argument("--json", action="store_true", help="machine-readable summary on stdout")
-    g.add_argument("--rerun", nargs="?", const="rerun+http://127.0.0.1:9876/proxy", metavar="URL",
-                   help="stream the run, decimated, to a Rerun viewer (default: start or reuse "
-                        "one on localhost)")  # fmt: skip
-    g.add_argument("--rerun-bind", default="127.0.0.1", metavar="ADDR",
-                   help="address the viewer that --rerun starts listens on (default "
-                        "%(default)s: localhost only; 0.0.0.0 lets the network watch)")  # fmt: skip
-    g.add_argument("--rerun-save", type=Path, metavar="FILE.rrd",
-                   help="write the live Rerun stream to an .rrd instead")  # fmt: skip
+    g.add_argument(
+        "--rerun",
+        nargs="?",
+        const="rerun+http://127.0.0.1:9876/proxy",
+        metavar="URL",
+        help="stream the run, decimated, to a Rerun viewer (default: start or reuse "
+        "one on localhost)",
+    )
+    g.add_argument(
+        "--rerun-bind",
+        default="127.0.0.1",
+        metavar="ADDR",
+        help="address the viewer that --rerun starts listens on (default "
+        "%(default)s: localhost only; 0.0.0.0 lets the network watch)",
+    )
+    g.add_argument(
+        "--rerun-save",
+        type=Path,
+        metavar="FILE.rrd",
+        help="write the live Rerun stream to an .rrd instead",
+    )
 
 
 def git_describe() -> str:
     """The software version: ``git describe --always --dirty`` of this checkout."""
     try:
-        out = subprocess.run(["git", "describe", "--always", "--dirty", "--tags"],
-                             capture_output=True, text=True, timeout=10,
-                             cwd=Path(__file__).resolve().parents[3])  # fmt: skip
+        out = subprocess.run(
+            ["git", "describe", "--always", "--dirty", "--tags"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+            cwd=Path(__file__).resolve().parents[3],
+        )
         return out.stdout.strip() or "unknown"
     except (OSError, subprocess.SubprocessError):
         return "unknown"
@@ -117,9 +155,11 @@ def prepare(args: argparse.Namespace, suspension: str, bag: Path, spec: Any) -> 
     if flow_window < contract.SAFETY_ACK_EVERY:
         # the road waits for the supervisor's answers, which come every SAFETY_ACK_EVERY
         # samples: a smaller window waits for an answer that never comes (a 5 s trip)
-        raise ConfigError(f"--flow-window must be >= {contract.SAFETY_ACK_EVERY} (the safety "
-                          f"supervisor answers every {contract.SAFETY_ACK_EVERY} samples), "
-                          f"got {flow_window}")  # fmt: skip
+        raise ConfigError(
+            f"--flow-window must be >= {contract.SAFETY_ACK_EVERY} (the safety "
+            f"supervisor answers every {contract.SAFETY_ACK_EVERY} samples), "
+            f"got {flow_window}"
+        )
     if not 0.05 <= args.lead_s <= 5.0:
         raise ConfigError(f"--lead-s must be in [0.05, 5] s, got {args.lead_s:g}")
     veh = load_vehicle(args.vehicle)
@@ -135,17 +175,25 @@ def prepare(args: argparse.Namespace, suspension: str, bag: Path, spec: Any) -> 
     require(prof, env, args.ramp_in_s, args.ramp_out_s)
     m_in = ramp_samples(args.ramp_in_s, args.fs)
     m_out = ramp_samples(args.ramp_out_s, args.fs)
-    run_info = _run_info(args, susp, veh, act, sen, prof, {
-        "road": spec.label(),
-        "road_class": spec.road_class or "",
-        "gd_n0_m3": repr(spec.gd_n0_m3),
-        "speed_kmh": repr(spec.speed_mps * 3.6),
-        "duration_s": repr(spec.duration_s),
-        "seed": str(args.seed),
-        "method": spec.method,
-        "highpass_hz": repr(spec.highpass_hz or 0.0),
-        "band_cpm": f"{spec.n_lo!r}-{spec.n_hi!r}",
-    })  # fmt: skip
+    run_info = _run_info(
+        args,
+        susp,
+        veh,
+        act,
+        sen,
+        prof,
+        {
+            "road": spec.label(),
+            "road_class": spec.road_class or "",
+            "gd_n0_m3": repr(spec.gd_n0_m3),
+            "speed_kmh": repr(spec.speed_mps * 3.6),
+            "duration_s": repr(spec.duration_s),
+            "seed": str(args.seed),
+            "method": spec.method,
+            "highpass_hz": repr(spec.highpass_hz or 0.0),
+            "band_cpm": f"{spec.n_lo!r}-{spec.n_hi!r}",
+        },
+    )
     road_params = {
         "road_class": spec.road_class or "",
         "gd_n0_m3": spec.gd_n0_m3 if not spec.road_class else 0.0,
@@ -162,18 +210,33 @@ def prepare(args: argparse.Namespace, suspension: str, bag: Path, spec: Any) -> 
         "ramp_out_s": args.ramp_out_s,
     }
     return RunSpec(
-        bag=bag, suspension=suspension, road_params=road_params, run_info=run_info,
-        hardware=args.hardware, realtime=args.realtime, flow_window=flow_window,
+        bag=bag,
+        suspension=suspension,
+        road_params=road_params,
+        run_info=run_info,
+        hardware=args.hardware,
+        realtime=args.realtime,
+        flow_window=flow_window,
         lead_s=args.lead_s,
-        safety_file=str(args.safety or ""), vehicle_file=str(args.vehicle or ""),
-        actuator_file=str(args.actuator_config or ""), sensors_file=str(args.sensors or ""),
-        envelope_file=str(args.envelope or ""), total_samples=m_in + prof.n_samples + m_out,
+        safety_file=str(args.safety or ""),
+        vehicle_file=str(args.vehicle or ""),
+        actuator_file=str(args.actuator_config or ""),
+        sensors_file=str(args.sensors or ""),
+        envelope_file=str(args.envelope or ""),
+        total_samples=m_in + prof.n_samples + m_out,
         rerun=_rerun_params(args, susp.name, veh, sen),
-    )  # fmt: skip
+    )
 
 
-def _run_info(args: argparse.Namespace, susp: Any, veh: Any, act: Any, sen: Any, profile: Any,
-              source: dict[str, str]) -> dict[str, str]:  # fmt: skip
+def _run_info(
+    args: argparse.Namespace,
+    susp: Any,
+    veh: Any,
+    act: Any,
+    sen: Any,
+    profile: Any,
+    source: dict[str, str],
+) -> dict[str, str]:
     """The run metadata (a string map) of a run of ``profile`` (a road or a drive, described by
     ``source``): configs as played, samples, tyre, software, mode, the predicted pressures and
     limits of the suspension, the ROS domain."""
@@ -230,8 +293,17 @@ def predicted_limits(prof: Any, args: argparse.Namespace, veh: Any, act: Any, su
 LIMIT_KEYS = ("static_pressure_pa", "max_pressure_pa", "min_pressure_pa", "limits_violated")
 
 
-def _prepare_drive(args: argparse.Namespace, suspension: str, bag: Path, env: Any, veh: Any,
-                   act: Any, sen: Any, susp: Any, flow_window: int) -> Any:  # fmt: skip
+def _prepare_drive(
+    args: argparse.Namespace,
+    suspension: str,
+    bag: Path,
+    env: Any,
+    veh: Any,
+    act: Any,
+    sen: Any,
+    susp: Any,
+    flow_window: int,
+) -> Any:
     """The RunSpec of a drive-file run: the file is pre-flighted here and named, with its
     SHA-256, in the run metadata; the road node reads it (and checks the SHA) itself."""
     from bench_nodes.runner import RunSpec
@@ -244,22 +316,46 @@ def _prepare_drive(args: argparse.Namespace, suspension: str, bag: Path, env: An
     m_in = ramp_samples(args.ramp_in_s, args.fs)
     m_out = ramp_samples(args.ramp_out_s, args.fs)
     path = str(Path(args.drive).resolve())
-    run_info = _run_info(args, susp, veh, act, sen, drive, {
-        "road": drive.label(), "drive_file": path, "drive_sha256": drive.sha256,
-        "drive_file_fs_hz": repr(drive.file_fs_hz), "seed": str(args.seed),
-    })  # fmt: skip
-    road_params = {"drive_file": path, "drive_sha256": drive.sha256, "seed": args.seed,
-                   "fs_hz": args.fs, "ramp_in_s": args.ramp_in_s,
-                   "ramp_out_s": args.ramp_out_s}  # fmt: skip
+    run_info = _run_info(
+        args,
+        susp,
+        veh,
+        act,
+        sen,
+        drive,
+        {
+            "road": drive.label(),
+            "drive_file": path,
+            "drive_sha256": drive.sha256,
+            "drive_file_fs_hz": repr(drive.file_fs_hz),
+            "seed": str(args.seed),
+        },
+    )
+    road_params = {
+        "drive_file": path,
+        "drive_sha256": drive.sha256,
+        "seed": args.seed,
+        "fs_hz": args.fs,
+        "ramp_in_s": args.ramp_in_s,
+        "ramp_out_s": args.ramp_out_s,
+    }
     return RunSpec(
-        bag=bag, suspension=suspension, road_params=road_params, run_info=run_info,
-        hardware=args.hardware, realtime=args.realtime, flow_window=flow_window,
-        lead_s=args.lead_s, safety_file=str(args.safety or ""),
+        bag=bag,
+        suspension=suspension,
+        road_params=road_params,
+        run_info=run_info,
+        hardware=args.hardware,
+        realtime=args.realtime,
+        flow_window=flow_window,
+        lead_s=args.lead_s,
+        safety_file=str(args.safety or ""),
         vehicle_file=str(args.vehicle or ""),
-        actuator_file=str(args.actuator_config or ""), sensors_file=str(args.sensors or ""),
-        envelope_file=str(args.envelope or ""), total_samples=m_in + drive.n_samples + m_out,
+        actuator_file=str(args.actuator_config or ""),
+        sensors_file=str(args.sensors or ""),
+        envelope_file=str(args.envelope or ""),
+        total_samples=m_in + drive.n_samples + m_out,
         rerun=_rerun_params(args, susp.name, veh, sen),
-    )  # fmt: skip
+    )
 
 
 def configure_network(args: argparse.Namespace) -> str:
@@ -272,27 +368,30 @@ def configure_network(args: argparse.Namespace) -> str:
     """
     hardware = getattr(args, "hardware", False)
     if hardware and not args.realtime:
-        raise ConfigError("--hardware runs on the bench's sample clock only: add --realtime "
-                          "(an accelerated or flow-windowed run cannot drive a real "
-                          "actuator)")  # fmt: skip
+        raise ConfigError(
+            "--hardware runs on the bench's sample clock only: add --realtime "
+            "(an accelerated or flow-windowed run cannot drive a real "
+            "actuator)"
+        )
     if hardware and args.flow_window is not None:
-        raise ConfigError("--hardware takes no --flow-window: the real bench is never "
-                          "flow-windowed")  # fmt: skip
+        raise ConfigError(
+            "--hardware takes no --flow-window: the real bench is never flow-windowed"
+        )
     if hardware and args.network:
-        raise ConfigError("--network is for simulated runs; with --hardware set "
-                          "ROS_AUTOMATIC_DISCOVERY_RANGE yourself")  # fmt: skip
+        raise ConfigError(
+            "--network is for simulated runs; with --hardware set "
+            "ROS_AUTOMATIC_DISCOVERY_RANGE yourself"
+        )
     if args.domain_id is not None:
         if not 0 <= args.domain_id <= 232:
             raise ConfigError(f"--domain-id must be in 0..232, got {args.domain_id}")
         os.environ["ROS_DOMAIN_ID"] = str(args.domain_id)
     elif hardware and not os.environ.get("ROS_DOMAIN_ID"):
-        raise ConfigError("--hardware needs an explicit ROS domain: --domain-id N or "
-                          "ROS_DOMAIN_ID")  # fmt: skip
+        raise ConfigError("--hardware needs an explicit ROS domain: --domain-id N or ROS_DOMAIN_ID")
     if not hardware:
         os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "SUBNET" if args.network else "LOCALHOST"
     info = network_info()
-    line = (f"ROS domain {info['ros_domain_id']}, discovery "
-            f"{info['ros_discovery_range']}")  # fmt: skip
+    line = f"ROS domain {info['ros_domain_id']}, discovery {info['ros_discovery_range']}"
     if args.network and not hardware:
         line += " (--network: this run can reach, and be reached by, the lab network)"
     return line
@@ -311,8 +410,12 @@ def _rerun_params(args: argparse.Namespace, name: str, veh: Any, sen: Any) -> di
     """The live bridge's parameters, or None; starts (or reuses) a local viewer when asked."""
     if args.rerun is None and args.rerun_save is None:
         return None
-    params = {"name": name, "wire_offset_m": sen.wire_offset_m, "rod_offset_m": sen.rod_offset_m,
-              "tyre_stiffness_n_per_m": veh.tyre_stiffness_n_per_m}  # fmt: skip
+    params = {
+        "name": name,
+        "wire_offset_m": sen.wire_offset_m,
+        "rod_offset_m": sen.rod_offset_m,
+        "tyre_stiffness_n_per_m": veh.tyre_stiffness_n_per_m,
+    }
     if args.rerun_save is not None:
         if args.rerun_save.exists():
             raise VbenchError(f"'{args.rerun_save}' exists; refusing to overwrite it")
@@ -409,8 +512,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     refuse_road_with_drive(args)
     spec = None if args.drive else spec_from_args(args)
     net = configure_network(args)  # before any ROS participant exists
-    default = (f"{Path(args.suspension).stem}_{args.drive.stem}_{time.strftime('%Y%m%d-%H%M%S')}"
-               if spec is None else _bag_name(args.suspension, spec, args.seed))  # fmt: skip
+    default = (
+        f"{Path(args.suspension).stem}_{args.drive.stem}_{time.strftime('%Y%m%d-%H%M%S')}"
+        if spec is None
+        else _bag_name(args.suspension, spec, args.seed)
+    )
     bag = args.out / (args.name or default)
     plan = prepare(args, args.suspension, bag, spec)
     args.out.mkdir(parents=True, exist_ok=True)  # once everything is valid: a refusal leaves none
@@ -461,17 +567,33 @@ def load_campaign(path: Path) -> dict[str, Any]:
             raise ConfigError(f"campaign file '{path}': key 'drive' must be a file path")
         road = sorted(set(rest) & set(ROAD_KEYS))
         if road:
-            raise ConfigError(f"campaign file '{path}': key '{road[0]}' does not apply to a "
-                              "drive file")  # fmt: skip
+            raise ConfigError(
+                f"campaign file '{path}': key '{road[0]}' does not apply to a drive file"
+            )
         schema = {k: v for k, v in CAMPAIGN_SCHEMA.items() if k in ("seed", "repeats", "settle_s")}
-        vals = validate(rest, schema, str(path), "campaign",
-                        optional={"repeats": 1.0, "settle_s": 2.0, "seed": 1.0})  # fmt: skip
+        vals = validate(
+            rest,
+            schema,
+            str(path),
+            "campaign",
+            optional={"repeats": 1.0, "settle_s": 2.0, "seed": 1.0},
+        )
         drive_path = Path(drive) if Path(drive).is_absolute() else path.parent / drive
         return {"name": name, "suspensions": susp, "drive": str(drive_path), **vals}
     schema = {k: v for k, v in CAMPAIGN_SCHEMA.items() if k not in ("suspensions", "name")}
-    vals = validate(rest, schema, str(path), "campaign",
-                    optional={"highpass_hz": 0.0, "method": "spectral", "repeats": 1.0,
-                              "settle_s": 2.0, "seed": 1.0})  # fmt: skip
+    vals = validate(
+        rest,
+        schema,
+        str(path),
+        "campaign",
+        optional={
+            "highpass_hz": 0.0,
+            "method": "spectral",
+            "repeats": 1.0,
+            "settle_s": 2.0,
+            "seed": 1.0,
+        },
+    )
     return {"name": name, "suspensions": susp, **vals}
 
 
@@ -495,21 +617,41 @@ def cmd_campaign(args: argparse.Namespace) -> int:
         for s in camp["suspensions"]:
             name = f"{Path(s).stem}_r{r + 1}" if camp["repeats"] > 1 else Path(s).stem
             if "drive" in camp:  # the drive file stands for the road
-                ns = argparse.Namespace(**vars(args), drive=Path(camp["drive"]), seed=seed,
-                                        fs=1000, envelope=None, ramp_in_s=2.0,
-                                        ramp_out_s=2.0)  # fmt: skip
+                ns = argparse.Namespace(
+                    **vars(args),
+                    drive=Path(camp["drive"]),
+                    seed=seed,
+                    fs=1000,
+                    envelope=None,
+                    ramp_in_s=2.0,
+                    ramp_out_s=2.0,
+                )
                 plans.append((ns, prepare(ns, s, folder / name, None)))
                 continue
-            ns = argparse.Namespace(**vars(args), road_class=camp["road_class"], gd_n0=None,
-                                    waviness=2.0, speed_kmh=camp["speed_kmh"],
-                                    duration_s=camp["duration_s"], seed=seed,
-                                    method=camp["method"], highpass_hz=camp["highpass_hz"] or None,
-                                    band_lo=iso8608.BAND_CPM[0], band_hi=iso8608.BAND_CPM[1],
-                                    fs=1000, envelope=None, ramp_in_s=2.0,
-                                    ramp_out_s=2.0)  # fmt: skip
-            spec = make_spec(road_class=ns.road_class, speed_kmh=ns.speed_kmh,
-                             duration_s=ns.duration_s, method=ns.method,
-                             highpass_hz=ns.highpass_hz)  # fmt: skip
+            ns = argparse.Namespace(
+                **vars(args),
+                road_class=camp["road_class"],
+                gd_n0=None,
+                waviness=2.0,
+                speed_kmh=camp["speed_kmh"],
+                duration_s=camp["duration_s"],
+                seed=seed,
+                method=camp["method"],
+                highpass_hz=camp["highpass_hz"] or None,
+                band_lo=iso8608.BAND_CPM[0],
+                band_hi=iso8608.BAND_CPM[1],
+                fs=1000,
+                envelope=None,
+                ramp_in_s=2.0,
+                ramp_out_s=2.0,
+            )
+            spec = make_spec(
+                road_class=ns.road_class,
+                speed_kmh=ns.speed_kmh,
+                duration_s=ns.duration_s,
+                method=ns.method,
+                highpass_hz=ns.highpass_hz,
+            )
             plans.append((ns, prepare(ns, s, folder / name, spec)))
     folder.mkdir(parents=True)
     if not args.json:
@@ -529,9 +671,15 @@ def cmd_campaign(args: argparse.Namespace) -> int:
         worst = max(worst, EXIT.get(s["outcome"], 5))
         if not args.json:
             print_summary(s)
-    (folder / "campaign.json").write_text(json.dumps(
-        {"campaign": camp, "runs": [{k: v for k, v in r.items() if k != "topics"}
-                                    for r in results]}, indent=2))  # fmt: skip
+    (folder / "campaign.json").write_text(
+        json.dumps(
+            {
+                "campaign": camp,
+                "runs": [{k: v for k, v in r.items() if k != "topics"} for r in results],
+            },
+            indent=2,
+        )
+    )
     if args.json:
         json.dump(results, sys.stdout, indent=2)
         print()
@@ -553,15 +701,19 @@ def cmd_recover(args: argparse.Namespace) -> int:
         print(f"{res['file']} is intact: nothing to recover (outcome {res['outcome']!r})")
     elif not res["damaged_copy"]:  # the MCAP is whole; metadata.yaml was rebuilt
         total = sum(res["messages"].values())
-        print(f"{res['file']} is intact ({total} messages, outcome {res['outcome']!r}); "
-              f"{res['problems'][-1]}")  # fmt: skip
+        print(
+            f"{res['file']} is intact ({total} messages, outcome {res['outcome']!r}); "
+            f"{res['problems'][-1]}"
+        )
     else:
         total = sum(res["messages"].values())
         lost = sum(res["lost"].values())
         unknown = f"; uncounted: {'; '.join(res['lost_unknown'])}" if res["lost_unknown"] else ""
-        print(f"recovered {total} messages into {res['file']}, lost {lost}{unknown} "
-              f"(damaged original kept as {res['damaged_copy']}); run constants: "
-              f"{res['run_constants']}")  # fmt: skip
+        print(
+            f"recovered {total} messages into {res['file']}, lost {lost}{unknown} "
+            f"(damaged original kept as {res['damaged_copy']}); run constants: "
+            f"{res['run_constants']}"
+        )
         for p in res["problems"]:
             print(f"  {p}")
     return 0

@@ -56,8 +56,10 @@ class Check:
     def line(self) -> str:
         """``PASS  /topic  name  figure unit  detail``."""
         v = f"{self.value:.4g}" if isinstance(self.value, float) else str(self.value)
-        return (f"{'PASS' if self.ok else 'FAIL'}  {self.topic:<30} {self.name:<9} "
-                f"{v} {self.unit}  {self.detail}".rstrip())  # fmt: skip
+        return (
+            f"{'PASS' if self.ok else 'FAIL'}  {self.topic:<30} {self.name:<9} "
+            f"{v} {self.unit}  {self.detail}".rstrip()
+        )
 
     def as_dict(self) -> dict[str, object]:
         """A JSON-able dict (numpy scalars made plain)."""
@@ -91,31 +93,57 @@ EXPECTED_NAMES = {
 }
 
 
-def check_stream(topic: contract.Topic, endpoints: list[Endpoint], seen: Seen | None,
-                 lead_s: float = contract.SETPOINT_LEAD_S) -> list[Check]:  # fmt: skip
+def check_stream(
+    topic: contract.Topic,
+    endpoints: list[Endpoint],
+    seen: Seen | None,
+    lead_s: float = contract.SETPOINT_LEAD_S,
+) -> list[Check]:
     """Every check of one driver stream (see the module docstring)."""
     name = topic.name
     out: list[Check] = []
     nodes = sorted({e.node for e in endpoints})
     types = sorted({e.msg_type for e in endpoints})
     ok = len(nodes) == 1 and types == [topic.msg_type]
-    detail = (f"{', '.join(nodes) or 'no publisher'}; type {', '.join(types) or '-'}"
-              f" (contract {topic.msg_type})")  # fmt: skip
+    detail = (
+        f"{', '.join(nodes) or 'no publisher'}; type {', '.join(types) or '-'}"
+        f" (contract {topic.msg_type})"
+    )
     out.append(Check(name, "publisher", ok, len(nodes), "node(s)", detail))
     if endpoints:
-        bad = [e for e in endpoints if (e.reliability, e.durability) !=
-               (topic.qos.reliability, topic.qos.durability)]  # fmt: skip
+        bad = [
+            e
+            for e in endpoints
+            if (e.reliability, e.durability) != (topic.qos.reliability, topic.qos.durability)
+        ]
         q = endpoints[0]
-        out.append(Check(name, "qos", not bad, f"{q.reliability}/{q.durability}", "",
-                         f"contract {topic.qos.reliability}/{topic.qos.durability}"))  # fmt: skip
+        out.append(
+            Check(
+                name,
+                "qos",
+                not bad,
+                f"{q.reliability}/{q.durability}",
+                "",
+                f"contract {topic.qos.reliability}/{topic.qos.durability}",
+            )
+        )
     if seen is None or seen.stamps_ns.size < MIN_SAMPLES:
         n = 0 if seen is None else int(seen.stamps_ns.size)
-        out.append(Check(name, "data", False, n, "messages",
-                         f"fewer than {MIN_SAMPLES} received: nothing more can be checked"))
+        out.append(
+            Check(
+                name,
+                "data",
+                False,
+                n,
+                "messages",
+                f"fewer than {MIN_SAMPLES} received: nothing more can be checked",
+            )
+        )
         return out
     ok = seen.frames == {topic.frame_id}
-    out.append(Check(name, "frame", ok, ",".join(sorted(seen.frames)), "",
-                     f"contract {topic.frame_id}"))  # fmt: skip
+    out.append(
+        Check(name, "frame", ok, ",".join(sorted(seen.frames)), "", f"contract {topic.frame_id}")
+    )
     want = EXPECTED_NAMES.get(name)
     if want is not None:
         ok = seen.names == {want}
@@ -134,25 +162,49 @@ def _timing(topic: contract.Topic, seen: Seen, lead_s: float) -> list[Check]:
     third = n // 3
     off_ns = (ar - st).astype(float)
     span = float(np.median(st[-third:]) - np.median(st[:third])) if third else 0.0
-    drift = (float(np.median(off_ns[-third:]) - np.median(off_ns[:third])) / span
-             if span > 0 else 0.0)  # fmt: skip
+    drift = (
+        float(np.median(off_ns[-third:]) - np.median(off_ns[:third])) / span if span > 0 else 0.0
+    )
     rate_host = rate_stamps / (1.0 + drift)
     ok = abs(rate_stamps / fs - 1) <= RATE_TOL and abs(rate_host / fs - 1) <= HOST_RATE_TOL
-    out = [Check(name, "rate", ok, rate_stamps, "Hz",
-                 f"host clock {rate_host:.1f} Hz; contract {fs:g} Hz +/-{RATE_TOL:.1%} "
-                 f"(host clock +/-{HOST_RATE_TOL:.0%})")]  # fmt: skip
+    out = [
+        Check(
+            name,
+            "rate",
+            ok,
+            rate_stamps,
+            "Hz",
+            f"host clock {rate_host:.1f} Hz; contract {fs:g} Hz +/-{RATE_TOL:.1%} "
+            f"(host clock +/-{HOST_RATE_TOL:.0%})",
+        )
+    ]
     steps = np.diff(st)
     exact = int(np.count_nonzero(steps == period))
     worst = int(np.max(np.abs(steps - period))) if steps.size else 0
-    out.append(Check(name, "stamps", exact == steps.size, exact / max(steps.size, 1) * 100,
-                     "% exact", f"steps of exactly {period} ns on the sample clock; worst "
-                     f"deviation {worst / 1e3:.1f} us"))  # fmt: skip
+    out.append(
+        Check(
+            name,
+            "stamps",
+            exact == steps.size,
+            exact / max(steps.size, 1) * 100,
+            "% exact",
+            f"steps of exactly {period} ns on the sample clock; worst "
+            f"deviation {worst / 1e3:.1f} us",
+        )
+    )
     off = (ar - st) * 1e-6
     p1, med, p99 = np.percentile(off, [1, 50, 99])
     flag = f"; BEYOND the {lead_s * 1e3:g} ms lead" if p99 - p1 >= lead_s * 1e3 else ""
-    out.append(Check(name, "clock", True, float(med), "ms",
-                     f"host minus driver clock (median); spread p1-p99 {p99 - p1:.2f} ms"
-                     f"{flag}"))  # fmt: skip
+    out.append(
+        Check(
+            name,
+            "clock",
+            True,
+            float(med),
+            "ms",
+            f"host minus driver clock (median); spread p1-p99 {p99 - p1:.2f} ms{flag}",
+        )
+    )
     return out
 
 
@@ -168,9 +220,15 @@ MAX_TRACKING_FRACTION = 0.1
 """Allowed RMS tracking error after the latency, as a fraction of the motion amplitude."""
 
 
-def check_motion(sp_t: np.ndarray, sp_w: np.ndarray, fb_t: np.ndarray, fb_x: np.ndarray,
-                 amplitude_m: float, lead_s: float = contract.SETPOINT_LEAD_S,
-                 fs_hz: int = contract.SAMPLE_RATE_HZ) -> list[Check]:  # fmt: skip
+def check_motion(
+    sp_t: np.ndarray,
+    sp_w: np.ndarray,
+    fb_t: np.ndarray,
+    fb_x: np.ndarray,
+    amplitude_m: float,
+    lead_s: float = contract.SETPOINT_LEAD_S,
+    fs_hz: int = contract.SAMPLE_RATE_HZ,
+) -> list[Check]:
     """Setpoint-to-feedback latency and tracking error of a played test motion.
 
     Args:
@@ -184,8 +242,16 @@ def check_motion(sp_t: np.ndarray, sp_w: np.ndarray, fb_t: np.ndarray, fb_x: np.
     name = contract.ACTUATOR_FEEDBACK.name
     period = 1_000_000_000 // fs_hz
     if sp_t.size < fs_hz or fb_t.size < fs_hz:
-        return [Check(name, "motion", False, int(min(sp_t.size, fb_t.size)), "samples",
-                      "too few setpoints or feedback samples to measure the motion")]
+        return [
+            Check(
+                name,
+                "motion",
+                False,
+                int(min(sp_t.size, fb_t.size)),
+                "samples",
+                "too few setpoints or feedback samples to measure the motion",
+            )
+        ]
     # the feedback on the setpoints' grid, padded by the lead on both sides
     m = round(lead_s * fs_hz)
     k_fb = (fb_t - sp_t[0]) // period
@@ -203,11 +269,23 @@ def check_motion(sp_t: np.ndarray, sp_w: np.ndarray, fb_t: np.ndarray, fb_x: np.
             best, best_err = lag, err
     lat_ms = best * 1e3 / fs_hz
     return [
-        Check(name, "latency", 0.0 <= lat_ms <= MAX_MOTION_LATENCY_S * 1e3, lat_ms, "ms",
-              f"feedback behind the setpoints' play time (must be 0-"
-              f"{MAX_MOTION_LATENCY_S * 1e3:g} ms; about -{lead_s * 1e3:g} ms means setpoints "
-              "played on arrival, not by stamp)"),
-        Check(name, "tracking", best_err <= MAX_TRACKING_FRACTION * amplitude_m,
-              best_err * 1e3, "mm RMS", f"at that latency; at most "
-              f"{MAX_TRACKING_FRACTION:.0%} of the {amplitude_m * 1e3:g} mm amplitude"),
-    ]  # fmt: skip
+        Check(
+            name,
+            "latency",
+            0.0 <= lat_ms <= MAX_MOTION_LATENCY_S * 1e3,
+            lat_ms,
+            "ms",
+            f"feedback behind the setpoints' play time (must be 0-"
+            f"{MAX_MOTION_LATENCY_S * 1e3:g} ms; about -{lead_s * 1e3:g} ms means setpoints "
+            "played on arrival, not by stamp)",
+        ),
+        Check(
+            name,
+            "tracking",
+            best_err <= MAX_TRACKING_FRACTION * amplitude_m,
+            best_err * 1e3,
+            "mm RMS",
+            f"at that latency; at most "
+            f"{MAX_TRACKING_FRACTION:.0%} of the {amplitude_m * 1e3:g} mm amplitude",
+        ),
+    ]

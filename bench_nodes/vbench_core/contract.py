@@ -158,7 +158,8 @@ STATUS_BENCH = _status(
     "bench", BENCH_NODE, "mode, samples, underruns, publishers:<topic>, ...: a driver's, too"
 )
 STATUS_SUPERVISOR = _status(
-    "supervisor", SUPERVISOR_NODE,
+    "supervisor",
+    SUPERVISOR_NODE,
     "tripped, trip_stamp_ns, rms_*, margin:*, late_s, late_max_s, publishers:<topic>",
 )
 STATUS_RECORDER = _status("recorder", RECORDER_NODE, "received:<topic>, gaps, publishers:<topic>")

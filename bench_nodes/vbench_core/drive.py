@@ -289,13 +289,17 @@ def check_drive(
     w, wd, _ = played(drive, ramp_in_s, ramp_out_s)  # type: ignore[arg-type]
     extra: list[str] = []
     if limits is not None:
-        for name, x, lim, unit in (("stroke", w, limits.stroke_trip_m, "m"),
-                                   ("velocity", wd, limits.velocity_trip_mps, "m/s")):  # fmt: skip
+        for name, x, lim, unit in (
+            ("stroke", w, limits.stroke_trip_m, "m"),
+            ("velocity", wd, limits.velocity_trip_mps, "m/s"),
+        ):
             i = int(np.argmax(np.abs(x)))
             if abs(x[i]) > lim:
                 t = i / drive.fs_hz
-                extra.append(f"setpoint {name} {abs(x[i]):.4g} {unit} at t={t:.2f} s is beyond "
-                             f"the safety supervisor's trip limit {lim:g} {unit}")  # fmt: skip
+                extra.append(
+                    f"setpoint {name} {abs(x[i]):.4g} {unit} at t={t:.2f} s is beyond "
+                    f"the safety supervisor's trip limit {lim:g} {unit}"
+                )
     step = np.abs(np.diff(w)) * drive.fs_hz
     i = int(np.argmax(step))
     if step[i] > env.velocity_mps:

@@ -62,12 +62,14 @@ def sweep_amplitude_m(
     power = {"displacement": 0, "velocity": 1, "acceleration": 2}[quantity]
     a = amplitude / om**power
     if env is not None:
-        a = np.minimum.reduce([
-            a,
-            np.full_like(a, LIMIT_SHARE * env.stroke_m),
-            LIMIT_SHARE * env.velocity_mps / om,
-            LIMIT_SHARE * env.acceleration_mps2 / om**2,
-        ])  # fmt: skip
+        a = np.minimum.reduce(
+            [
+                a,
+                np.full_like(a, LIMIT_SHARE * env.stroke_m),
+                LIMIT_SHARE * env.velocity_mps / om,
+                LIMIT_SHARE * env.acceleration_mps2 / om**2,
+            ]
+        )
     return a
 
 

@@ -64,9 +64,7 @@ class StampTracker:
             if len(self.events) < MAX_EVENTS:
                 self.events.append((stamp, n - 1))
             if len(self.holes) + n - 1 <= MAX_HOLES:
-                self.holes.update(
-                    self.last_ns + round(i * self.period_ns) for i in range(1, n)
-                )
+                self.holes.update(self.last_ns + round(i * self.period_ns) for i in range(1, n))
         self.last_ns = stamp
 
     def _fills_hole(self, stamp: int) -> bool:

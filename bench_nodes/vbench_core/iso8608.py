@@ -110,9 +110,12 @@ def band_fractions(n_bins: int, dn: float, n_lo: float, n_hi: float) -> np.ndarr
 
 
 def band_sigma(
-    w_m: np.ndarray, fs_hz: float, speed_mps: float, n_lo: float = BAND_CPM[0],
+    w_m: np.ndarray,
+    fs_hz: float,
+    speed_mps: float,
+    n_lo: float = BAND_CPM[0],
     n_hi: float = BAND_CPM[1],
-) -> float:  # fmt: skip
+) -> float:
     """RMS (m) of a road record within the spatial band [n_lo, n_hi] (cycles/m)."""
     p = periodogram_variance(w_m)
     dn = fs_hz / (np.asarray(w_m).size * speed_mps)
@@ -162,8 +165,15 @@ def psd(x: np.ndarray, fs_hz: float, seg_s: float = 20.0) -> tuple[np.ndarray, n
     """
     a = signal_1d("x", x)
     nper = segment_samples(a.size, fs_hz, seg_s)
-    return welch(a - a.mean(), fs=fs_hz, window="hann", nperseg=nper, noverlap=nper // 2,
-                 detrend="constant", scaling="density")  # fmt: skip
+    return welch(
+        a - a.mean(),
+        fs=fs_hz,
+        window="hann",
+        nperseg=nper,
+        noverlap=nper // 2,
+        detrend="constant",
+        scaling="density",
+    )
 
 
 @dataclass(frozen=True)

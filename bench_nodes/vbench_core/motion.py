@@ -30,8 +30,10 @@ def raised_cosine_motion(
             duration shorter than one period.
     """
     if not (math.isfinite(amplitude_m) and 0.0 < amplitude_m <= MAX_AMPLITUDE_M):
-        raise ConfigError(f"motion amplitude must be in (0, {MAX_AMPLITUDE_M * 1e3:g}] mm, "
-                          f"got {amplitude_m * 1e3:g} mm")  # fmt: skip
+        raise ConfigError(
+            f"motion amplitude must be in (0, {MAX_AMPLITUDE_M * 1e3:g}] mm, "
+            f"got {amplitude_m * 1e3:g} mm"
+        )
     if not (math.isfinite(period_s) and 0.5 <= period_s <= 60.0):
         raise ConfigError(f"motion period must be in [0.5, 60] s, got {period_s:g} s")
     n_period = round(period_s * fs_hz)

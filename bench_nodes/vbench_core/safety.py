@@ -155,10 +155,25 @@ class Supervisor:
         self.last_seen["setpoint"] = now
         self.last_setpoint = (w, wd)
         ev = self._lag("setpoint", stamp)
-        return ev + self._grade("setpoint_stroke", w, lim.stroke_warn_m, lim.stroke_trip_m,
-                                "setpoint position (m)", stamp) + self._grade(
-            "setpoint_velocity", wd, lim.velocity_warn_mps, lim.velocity_trip_mps,
-            "setpoint velocity (m/s)", stamp)  # fmt: skip
+        return (
+            ev
+            + self._grade(
+                "setpoint_stroke",
+                w,
+                lim.stroke_warn_m,
+                lim.stroke_trip_m,
+                "setpoint position (m)",
+                stamp,
+            )
+            + self._grade(
+                "setpoint_velocity",
+                wd,
+                lim.velocity_warn_mps,
+                lim.velocity_trip_mps,
+                "setpoint velocity (m/s)",
+                stamp,
+            )
+        )
 
     def feedback(
         self, x: float, v: float, stamp: int, now: float, take_ns: int | None = None
@@ -168,10 +183,25 @@ class Supervisor:
         self.last_seen["feedback"] = now
         ev = self._late("feedback", stamp, take_ns) + self._lag("feedback", stamp)
         ev += self._underrun(stamp)
-        return ev + self._grade("actuator_stroke", x, lim.stroke_warn_m, lim.stroke_trip_m,
-                                "actuator position (m)", stamp) + self._grade(
-            "actuator_velocity", v, lim.velocity_warn_mps, lim.velocity_trip_mps,
-            "actuator velocity (m/s)", stamp)  # fmt: skip
+        return (
+            ev
+            + self._grade(
+                "actuator_stroke",
+                x,
+                lim.stroke_warn_m,
+                lim.stroke_trip_m,
+                "actuator position (m)",
+                stamp,
+            )
+            + self._grade(
+                "actuator_velocity",
+                v,
+                lim.velocity_warn_mps,
+                lim.velocity_trip_mps,
+                "actuator velocity (m/s)",
+                stamp,
+            )
+        )
 
     def _saturated(self, sensor: str, stamp: int) -> list[Event]:
         cause = f"{sensor} saturated"
@@ -191,13 +221,25 @@ class Supervisor:
         ev = self._late("accel", stamp, take_ns) + self._lag("accel", stamp)
         ev += self._saturated("accelerometer", stamp) if saturated else []
         lim = self.limits
-        return ev + self._grade("sprung_accel", a, lim.accel_warn_mps2, lim.accel_trip_mps2,
-                                "sprung acceleration (m/s^2)", stamp)  # fmt: skip
+        return ev + self._grade(
+            "sprung_accel",
+            a,
+            lim.accel_warn_mps2,
+            lim.accel_trip_mps2,
+            "sprung acceleration (m/s^2)",
+            stamp,
+        )
 
     def displacement(
-        self, wire: float, rod: float, wire_sat: bool, rod_sat: bool, stamp: int, now: float,
+        self,
+        wire: float,
+        rod: float,
+        wire_sat: bool,
+        rod_sat: bool,
+        stamp: int,
+        now: float,
         take_ns: int | None = None,
-    ) -> list[Event]:  # fmt: skip
+    ) -> list[Event]:
         """Check suspension travel (pull-wire) and tyre unloading (pull-rod), m;
         ``take_ns``: see :meth:`_late`."""
         self.last_seen["displacement"] = now
@@ -207,12 +249,24 @@ class Supervisor:
             ev += self._saturated("pull-wire", stamp)
         if rod_sat:
             ev += self._saturated("pull-rod", stamp)
-        ev += self._grade("suspension_travel", wire - lim.wire_offset_m, lim.travel_warn_m,
-                          lim.travel_trip_m, "suspension travel (m)", stamp)  # fmt: skip
+        ev += self._grade(
+            "suspension_travel",
+            wire - lim.wire_offset_m,
+            lim.travel_warn_m,
+            lim.travel_trip_m,
+            "suspension travel (m)",
+            stamp,
+        )
         ext = rod - lim.rod_offset_m  # tyre extension unloads the tyre; compression does not
         unload = ext if ext > 0.0 or not math.isfinite(ext) else 0.0  # (max(0, nan) is 0)
-        ev += self._grade("tyre_unloading", unload, lim.tyre_unload_warn_m,
-                          lim.tyre_unload_trip_m, "tyre unloading (m)", stamp)  # fmt: skip
+        ev += self._grade(
+            "tyre_unloading",
+            unload,
+            lim.tyre_unload_warn_m,
+            lim.tyre_unload_trip_m,
+            "tyre unloading (m)",
+            stamp,
+        )
         return ev
 
     def _lag(self, name: str, stamp: int) -> list[Event]:
@@ -234,9 +288,11 @@ class Supervisor:
                 and silent > self.limits.stale_trip_s
             ):
                 lag = (sp - self.lead_ns - last) * 1e-9
-                return self._trip(f"{sensor}_stale",
-                                  f"{sensor} {lag:.3f} s of sample time behind the setpoints",
-                                  stamp)  # fmt: skip
+                return self._trip(
+                    f"{sensor}_stale",
+                    f"{sensor} {lag:.3f} s of sample time behind the setpoints",
+                    stamp,
+                )
         return []
 
     def _late(self, name: str, stamp: int, take_ns: int | None) -> list[Event]:
@@ -258,9 +314,12 @@ class Supervisor:
         self.late_s = max(0.0, (delay - least) * 1e-9)
         self.late_max_s = max(self.late_max_s, self.late_s)
         if self.late_s > self.limits.stale_trip_s:
-            return self._trip(f"{name}_late", f"{name} sample taken {self.late_s:.3f} s late "
-                              "(sent late by the bench, or this supervisor fell behind)",
-                              stamp)  # fmt: skip
+            return self._trip(
+                f"{name}_late",
+                f"{name} sample taken {self.late_s:.3f} s late "
+                "(sent late by the bench, or this supervisor fell behind)",
+                stamp,
+            )
         return []
 
     def _underrun(self, stamp: int) -> list[Event]:
@@ -271,8 +330,12 @@ class Supervisor:
         if not self.paced or sp is None or self.last_setpoint == (0.0, 0.0):
             return []
         if stamp - sp > UNDERRUN_GRACE_S * 1e9 + self.lead_ns:
-            return self._trip("setpoint_underrun", f"setpoint underrun: bench sample "
-                              f"{(stamp - sp) * 1e-9:.3f} s past the newest setpoint", stamp)
+            return self._trip(
+                "setpoint_underrun",
+                f"setpoint underrun: bench sample "
+                f"{(stamp - sp) * 1e-9:.3f} s past the newest setpoint",
+                stamp,
+            )
         return []
 
     def authority(self, nodes: list[str], allowed: str, stamp: int) -> list[Event]:
@@ -280,8 +343,12 @@ class Supervisor:
         rogue = sorted(n for n in nodes if n != allowed)
         if not rogue:
             return []
-        return self._trip("rogue_publisher", f"second publisher on the setpoint topic: node "
-                          f"{', '.join(rogue)} (only {allowed} may command the actuator)", stamp)
+        return self._trip(
+            "rogue_publisher",
+            f"second publisher on the setpoint topic: node "
+            f"{', '.join(rogue)} (only {allowed} may command the actuator)",
+            stamp,
+        )
 
     def stale(self, now: float, stamp: int) -> list[Event]:
         """Trip when every sensor has been silent (wall clock) for silence_trip_s while

@@ -75,8 +75,10 @@ class BenchNode(Node):
             raise VbenchError(f"parameter 'mode' = {v['mode']!r} is not one of {', '.join(MODES)}")
         self.mode = v["mode"]
         if v["fault"] not in FAULTS:
-            raise VbenchError(f"parameter 'fault' = {v['fault']!r} is not one of "
-                              f"{', '.join(repr(f) for f in FAULTS)}")  # fmt: skip
+            raise VbenchError(
+                f"parameter 'fault' = {v['fault']!r} is not one of "
+                f"{', '.join(repr(f) for f in FAULTS)}"
+            )
         self.fault = v["fault"]
         self.fs = int(v["fs_hz"])
         if self.fs <= 0:
@@ -120,8 +122,11 @@ class BenchNode(Node):
         wrong = self.fault == "frame"
         self.fb_codec = cdr.JointStateCodec(
             "base_link" if wrong else contract.ACTUATOR_FEEDBACK.frame_id,
-            [contract.ACTUATOR_JOINT], 1, 1, 1,
-        )  # fmt: skip
+            [contract.ACTUATOR_JOINT],
+            1,
+            1,
+            1,
+        )
         self.imu_codec = cdr.ImuCodec("base_link" if wrong else contract.ACCELEROMETER.frame_id)
         self.disp_codec = cdr.JointStateCodec(
             "base_link" if wrong else contract.DISPLACEMENT.frame_id,
@@ -164,8 +169,13 @@ class BenchNode(Node):
     def publish_sample(self, s: BenchSample, sec: int, nanosec: int) -> None:
         """Publish one sample's feedback, accelerometer and displacement messages."""
         o, rd = s.out, s.readings
-        fb = self.fb_codec.encode(sec, nanosec, (float(o[kernel.O_XA]),),
-                                  (float(o[kernel.O_VA]),), (float(o[kernel.O_FACT]),))  # fmt: skip
+        fb = self.fb_codec.encode(
+            sec,
+            nanosec,
+            (float(o[kernel.O_XA]),),
+            (float(o[kernel.O_VA]),),
+            (float(o[kernel.O_FACT]),),
+        )
         d = self.imu_doubles
         base = cdr.IMU_LINEAR_ACCEL
         d[base], d[base + 1], d[base + 2] = rd.accel_mps2
@@ -214,12 +224,20 @@ class BenchNode(Node):
         if self.mode == "free_running":
             b = self.buffer
             c = b.counts
-            st.values += [KeyValue(key=k, value=str(x)) for k, x in (
-                ("buffer_state", b.state), ("buffer_reason", b.reason),
-                ("taper_start_ns", b.taper_start_ns or ""), ("underruns", c.underruns),
-                ("setpoints_played", c.played), ("setpoints_late", c.late),
-                ("setpoints_dropped", c.dropped), ("buffered_s", f"{b.depth_s:.3f}"),
-                ("estop_wall_ns", self.estop_wall_ns or ""))]  # fmt: skip
+            st.values += [
+                KeyValue(key=k, value=str(x))
+                for k, x in (
+                    ("buffer_state", b.state),
+                    ("buffer_reason", b.reason),
+                    ("taper_start_ns", b.taper_start_ns or ""),
+                    ("underruns", c.underruns),
+                    ("setpoints_played", c.played),
+                    ("setpoints_late", c.late),
+                    ("setpoints_dropped", c.dropped),
+                    ("buffered_s", f"{b.depth_s:.3f}"),
+                    ("estop_wall_ns", self.estop_wall_ns or ""),
+                )
+            ]
         st.values += [
             # a lockstep road waits until the bench has matched its setpoint publisher
             KeyValue(
@@ -229,9 +247,10 @@ class BenchNode(Node):
         ]
         # and the readers its streams have matched (writer side: a sample published before a
         # reader matched never reaches it), so a road can wait for the recorder's match too
-        st.values += [KeyValue(key=f"subscribers:{p.topic_name}",
-                               value=str(p.get_subscription_count()))
-                      for p in (self.feedback_pub, self.accel_pub, self.disp_pub)]  # fmt: skip
+        st.values += [
+            KeyValue(key=f"subscribers:{p.topic_name}", value=str(p.get_subscription_count()))
+            for p in (self.feedback_pub, self.accel_pub, self.disp_pub)
+        ]
         arr = DiagnosticArray(status=[st])
         arr.header.stamp = self.get_clock().now().to_msg()
         self.status_pub.publish(arr)

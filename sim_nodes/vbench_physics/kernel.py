@@ -411,14 +411,36 @@ def _bs3_substep(
     a0, a1, a2, a3, a4, a5, a6, a7 = k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7]
     h = 0.5 * dt
     (b0, b1, b2, b3, b4, b5, b6, b7), _, _ = derivs(
-        kind, p, v, y0 + h * a0, y1 + h * a1, y2 + h * a2, y3 + h * a3, y4 + h * a4,
-        y5 + h * a5, y6 + h * a6, y7 + h * a7, r0 + 0.5 * (r1 - r0), rd0 + 0.5 * (rd1 - rd0),
-    )  # fmt: skip
+        kind,
+        p,
+        v,
+        y0 + h * a0,
+        y1 + h * a1,
+        y2 + h * a2,
+        y3 + h * a3,
+        y4 + h * a4,
+        y5 + h * a5,
+        y6 + h * a6,
+        y7 + h * a7,
+        r0 + 0.5 * (r1 - r0),
+        rd0 + 0.5 * (rd1 - rd0),
+    )
     h = 0.75 * dt
     (c0, c1, c2, c3, c4, c5, c6, c7), _, _ = derivs(
-        kind, p, v, y0 + h * b0, y1 + h * b1, y2 + h * b2, y3 + h * b3, y4 + h * b4,
-        y5 + h * b5, y6 + h * b6, y7 + h * b7, r0 + 0.75 * (r1 - r0), rd0 + 0.75 * (rd1 - rd0),
-    )  # fmt: skip
+        kind,
+        p,
+        v,
+        y0 + h * b0,
+        y1 + h * b1,
+        y2 + h * b2,
+        y3 + h * b3,
+        y4 + h * b4,
+        y5 + h * b5,
+        y6 + h * b6,
+        y7 + h * b7,
+        r0 + 0.75 * (r1 - r0),
+        rd0 + 0.75 * (rd1 - rd0),
+    )
     q1, q2, q3 = dt * (2.0 / 9.0), dt * (1.0 / 3.0), dt * (4.0 / 9.0)
     y[0] = y0 + q1 * a0 + q2 * b0 + q3 * c0
     y[1] = y1 + q1 * a1 + q2 * b1 + q3 * c1

@@ -187,8 +187,19 @@ class Bench:
         self.r_prev = 0.0
         self.rd_prev = 0.0
         # load the compiled kernel now (from numba's cache), not on the first setpoint
-        kernel.step_once(self.kind, self.p, self.v, self.y.copy(), self.k.copy(), 0.0, 0.0,
-                         0.0, 0.0, self.dt, self.out.copy())  # fmt: skip
+        kernel.step_once(
+            self.kind,
+            self.p,
+            self.v,
+            self.y.copy(),
+            self.k.copy(),
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            self.dt,
+            self.out.copy(),
+        )
 
     def step(self, w_m: float, w_dot_mps: float) -> BenchSample:
         """Advance to the next sample with setpoint (w, w_dot); returns its outputs."""
@@ -207,9 +218,14 @@ class Bench:
         )
         self.r_prev, self.rd_prev = w_m, w_dot_mps
         o = self.out
-        rd = read_one(self.sensors, self.fs, float(o[kernel.O_AS]),
-                      float(o[kernel.O_XS] - o[kernel.O_XU]),
-                      float(o[kernel.O_XU] - o[kernel.O_XA]), self.noise.take(1)[0])  # fmt: skip
+        rd = read_one(
+            self.sensors,
+            self.fs,
+            float(o[kernel.O_AS]),
+            float(o[kernel.O_XS] - o[kernel.O_XU]),
+            float(o[kernel.O_XU] - o[kernel.O_XA]),
+            self.noise.take(1)[0],
+        )
         return BenchSample(o.copy(), rd)
 
 

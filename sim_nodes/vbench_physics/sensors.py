@@ -144,10 +144,12 @@ def read_one(
     ax, sx = _adc_one(0.0 + sd_a * n0, -r, r, bits)
     ay, sy = _adc_one(0.0 + sd_a * n1, -r, r, bits)
     az, sz = _adc_one(accel_z + sd_a * n2, -r, r, bits)
-    wire, ws = _adc_one(s.wire_offset_m + defl_m + s.wire_noise_m * n3, 0.0, s.wire_range_m,
-                        s.wire_adc_bits)  # fmt: skip
-    rod, rs = _adc_one(s.rod_offset_m + tyre_m + s.rod_noise_m * n4, 0.0, s.rod_range_m,
-                       s.rod_adc_bits)  # fmt: skip
+    wire, ws = _adc_one(
+        s.wire_offset_m + defl_m + s.wire_noise_m * n3, 0.0, s.wire_range_m, s.wire_adc_bits
+    )
+    rod, rs = _adc_one(
+        s.rod_offset_m + tyre_m + s.rod_noise_m * n4, 0.0, s.rod_range_m, s.rod_adc_bits
+    )
     return Reading((ax, ay, az), sx or sy or sz, wire, ws, rod, rs)
 
 

@@ -22,8 +22,9 @@ TRIO = ["air_spring", "hp_original", "hp_optimised"]
 
 
 def _vbench(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([vbench_exe(), *args], capture_output=True, text=True, cwd=REPO,
-                          timeout=300)  # fmt: skip
+    return subprocess.run(
+        [vbench_exe(), *args], capture_output=True, text=True, cwd=REPO, timeout=300
+    )
 
 
 @pytest.fixture(scope="module")
@@ -68,8 +69,11 @@ def test_bag_indicators_equal_the_true_states_within_sensor_noise(
 ) -> None:
     """Tolerance derived from the sensor files (tests/sensor_noise.py), over the 3 s window."""
     n = 3000  # the 3 s window
-    keys = {"rms_accel": "rms_accel_mps2", "rms_deflection": "rms_deflection_m",
-            "rms_tyre_load": "rms_tire_load_n"}  # fmt: skip
+    keys = {
+        "rms_accel": "rms_accel_mps2",
+        "rms_deflection": "rms_deflection_m",
+        "rms_tyre_load": "rms_tire_load_n",
+    }
     for run in result["runs"]:
         t = truth[run["suspension"]]
         for ours, theirs in keys.items():
@@ -91,8 +95,10 @@ def test_confidence_interval_is_student_t() -> None:
 
 def test_repeats_are_grouped_and_different_roads_refused() -> None:
     runs = [summarise(REF / s) for s in TRIO]
-    again = [dataclasses.replace(r, seed="2", values={k: v * 1.1 for k, v in r.values.items()})
-             for r in runs]  # fmt: skip
+    again = [
+        dataclasses.replace(r, seed="2", values={k: v * 1.1 for k, v in r.values.items()})
+        for r in runs
+    ]
     c = compare(runs + again)
     st = c.stats["hp_original"]["rms_accel"]
     assert st.n == 2 and st.mean == pytest.approx(runs[1].values["rms_accel"] * 1.05)
@@ -124,8 +130,11 @@ def test_damaged_bags_give_one_line_and_exit_2(tmp_path: Path) -> None:
     flipped = bytearray(src)
     mid = len(src) // 2
     flipped[mid : mid + 16] = bytes(b ^ 0xFF for b in flipped[mid : mid + 16])
-    cases = {"flipped.mcap": bytes(flipped), "truncated.mcap": src[: len(src) // 3],
-             "empty.mcap": b""}  # fmt: skip
+    cases = {
+        "flipped.mcap": bytes(flipped),
+        "truncated.mcap": src[: len(src) // 3],
+        "empty.mcap": b"",
+    }
     for name, data in cases.items():
         (tmp_path / name).write_bytes(data)
     (tmp_path / "nomcap").mkdir()

@@ -94,8 +94,22 @@ def test_cli_refuses_a_scheduler_that_does_not_answer(
     monkeypatch.setattr(dask_eval, "CONNECT_TIMEOUT_S", 2.0)
     cfg = tmp_path / "problem.yaml"
     cfg.write_text("road:\n  duration_s: 8.0\n  seeds: [3]\n")
-    rc = main(["optimise", "suspension", "--config", str(cfg), "--pop", "8", "--generations", "1",
-               "--scheduler", "tcp://127.0.0.1:9", "--out", str(tmp_path / "o")])  # fmt: skip
+    rc = main(
+        [
+            "optimise",
+            "suspension",
+            "--config",
+            str(cfg),
+            "--pop",
+            "8",
+            "--generations",
+            "1",
+            "--scheduler",
+            "tcp://127.0.0.1:9",
+            "--out",
+            str(tmp_path / "o"),
+        ]
+    )
     err = capsys.readouterr().err.strip()
     assert rc == 2
     assert len(err.splitlines()) == 1
@@ -122,9 +136,14 @@ def test_scheduler_death_raises_and_the_checkpoint_resumes(tmp_path: Path) -> No
         ev = dask_eval.DaskEvaluator(c)
         with pytest.raises(dask_eval.ClusterError, match="cluster lost"):
             nsga2.minimize(
-                p, "improved", pop_size=20, generations=5, seed=6, evaluator=ev,
+                p,
+                "improved",
+                pop_size=20,
+                generations=5,
+                seed=6,
+                evaluator=ev,
                 callback=save_then_kill,
-            )  # fmt: skip
+            )
     assert nsga2.Result.load(ckpt).generation == 2
     rest = nsga2.minimize(p, "improved", pop_size=20, generations=5, resume=ckpt)
     np.testing.assert_array_equal(rest.X, full.X)

@@ -89,8 +89,9 @@ def test_even_survival_spaces_zdt1_evener_than_pruning() -> None:
     SMS-EMOA 0.0049 at seeds 0-1); the assertion asks for a factor 1.5."""
     out = {}
     for survival in ("pruning", "even"):
-        r = nsga2.minimize(zdt.problem("zdt1"), "improved", pop_size=50, generations=300, seed=0,
-                           survival=survival)  # fmt: skip
+        r = nsga2.minimize(
+            zdt.problem("zdt1"), "improved", pop_size=50, generations=300, seed=0, survival=survival
+        )
         P = zdt.non_dominated(r.front()[1])
         out[survival] = (zdt.spacing(P), len(P), r.evaluations)
     print(out)

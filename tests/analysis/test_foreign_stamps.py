@@ -68,12 +68,14 @@ def test_origin_is_the_roads_own_first_stamp_not_the_smallest() -> None:
     not move the origin; the road's setpoints are placed, each of the others is counted once."""
     n = 2000
     own = T0 + offset_ns(np.arange(n), FS)
-    foreign = np.concatenate([
-        np.zeros(50, dtype=np.int64),  # unset stamps
-        np.full(3, FAR_S * 10**9),  # far future
-        T0 + 500 * MS + 12_345 - np.arange(40) * 7 * MS,  # decreasing, off the clock
-        T0 - 3 * MS + np.arange(5) * 333,  # off the clock, just before the road
-    ])  # fmt: skip
+    foreign = np.concatenate(
+        [
+            np.zeros(50, dtype=np.int64),  # unset stamps
+            np.full(3, FAR_S * 10**9),  # far future
+            T0 + 500 * MS + 12_345 - np.arange(40) * 7 * MS,  # decreasing, off the clock
+            T0 - 3 * MS + np.arange(5) * 333,  # off the clock, just before the road
+        ]
+    )
     stamps = np.concatenate([foreign, own])
     assert find_origin(stamps, FS, n) == T0
     p = place(stamps, SampleClock(T0, FS, n), own=True)
@@ -112,8 +114,11 @@ def test_the_stamp_to_index_logic_has_one_home() -> None:
     import re
 
     pattern = re.compile(r"//\s*period|\.stamps\[[^\]]*\]\s*-")
-    files = [REPO / "bench_nodes/vbench_core/indicators.py", *sorted((REPO / "analysis").glob(
-        "*.py")), REPO / "bench_nodes/vbench_cli/run.py"]  # fmt: skip
+    files = [
+        REPO / "bench_nodes/vbench_core/indicators.py",
+        *sorted((REPO / "analysis").glob("*.py")),
+        REPO / "bench_nodes/vbench_cli/run.py",
+    ]
     assert [str(f) for f in files if pattern.search(f.read_text())] == []
 
 
@@ -132,12 +137,19 @@ def write_bag(folder: Path, extra: Sequence[Extra] = (), edit: Callable | None =
     wire = 0.1 + 5e-3 * np.sin(2 * np.pi * 2.0 * t)
     rod = 0.05 + 1e-3 * np.sin(2 * np.pi * 10.0 * t)
     info = {
-        "suspension": "hp_original", "road": "white noise", "seed": "1", "speed_kmh": "15.0",
-        "fs_hz": str(FS), "ramp_in_samples": str(RAMP_IN), "run_samples": str(RUN),
-        "ramp_out_samples": str(RAMP_OUT), "tyre_stiffness_n_per_m": "200000.0",
-        "tyre_damping_n_s_per_m": "50.0", "start_ns": str(T0 - 2 * 10**9),
+        "suspension": "hp_original",
+        "road": "white noise",
+        "seed": "1",
+        "speed_kmh": "15.0",
+        "fs_hz": str(FS),
+        "ramp_in_samples": str(RAMP_IN),
+        "run_samples": str(RUN),
+        "ramp_out_samples": str(RAMP_OUT),
+        "tyre_stiffness_n_per_m": "200000.0",
+        "tyre_damping_n_s_per_m": "50.0",
+        "start_ns": str(T0 - 2 * 10**9),
         "suspension_yaml": "name: hp_original\ntype: test\n",
-    }  # fmt: skip
+    }
     codecs = {
         SP: lambda n: JointStateCodec(contract.FRAME_ACTUATOR, ["actuator"], n, n, 0),
         FB: lambda n: JointStateCodec(contract.FRAME_ACTUATOR, ["actuator"], n, n, n),
@@ -156,8 +168,12 @@ def write_bag(folder: Path, extra: Sequence[Extra] = (), edit: Callable | None =
             return c.encode(sec, nsec, values, (), (0.0, 0.0))
         return c.encode(sec, nsec, values, [0.0] * len(values), [0.0] * c.counts[2])
 
-    own = {SP: lambda k: (w[k],), FB: lambda k: (w[k],), ACC: lambda k: (acc[k],),
-           DISP: lambda k: (wire[k], rod[k])}  # fmt: skip
+    own = {
+        SP: lambda k: (w[k],),
+        FB: lambda k: (w[k],),
+        ACC: lambda k: (acc[k],),
+        DISP: lambda k: (wire[k], rod[k]),
+    }
     bw = BagWriter(folder, STREAMS, info)
     for k in range(N):
         ns = contract.stamp_ns(T0, k, FS)
@@ -278,8 +294,9 @@ def bags(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 
 
 def vbench(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([vbench_exe(), *args], capture_output=True, text=True, cwd=REPO,
-                          timeout=300)  # fmt: skip
+    return subprocess.run(
+        [vbench_exe(), *args], capture_output=True, text=True, cwd=REPO, timeout=300
+    )
 
 
 @pytest.fixture(scope="module")
@@ -338,8 +355,11 @@ def test_view_answers_in_one_line_and_plots_only_the_runs_own_samples(
         assert t.size == N and t.min() == 0 and t.max() == offset_ns(np.array([N - 1]), FS)[0]
     from rerun.chunk import RrdReader
 
-    pages = [c.to_record_batch().to_pylist() for c in RrdReader(out).stream()
-             if c.entity_path == "/info/hp_original"]  # fmt: skip
+    pages = [
+        c.to_record_batch().to_pylist()
+        for c in RrdReader(out).stream()
+        if c.entity_path == "/info/hp_original"
+    ]
     assert describe(from_bag(load(bags[case])).findings) in str(pages)
 
 
@@ -349,8 +369,15 @@ def test_the_run_summary_reports_findings_or_one_line(
 ) -> None:
     """``vbench run``'s summary of such a bag: the metrics with a warning line naming what was
     left off the grid, or ``no metrics`` with the one-line reason."""
-    s = {"bag": str(bags[case]), "outcome": "incomplete", "outcome_reason": "tripped",
-         "wall_s": 1.0, "road_wall_s": 1.0, "speedup": 1.0, **bag_metrics(bags[case])}  # fmt: skip
+    s = {
+        "bag": str(bags[case]),
+        "outcome": "incomplete",
+        "outcome_reason": "tripped",
+        "wall_s": 1.0,
+        "road_wall_s": 1.0,
+        "speedup": 1.0,
+        **bag_metrics(bags[case]),
+    }
     print_summary(s)
     out = capsys.readouterr().out
     _, _, want = CASES[case]

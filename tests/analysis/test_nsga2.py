@@ -158,6 +158,7 @@ def test_spacing_gd_igd() -> None:
 
 def test_spacing_matches_pymoo() -> None:
     from pymoo.indicators.spacing import SpacingIndicator  # pinned: a missing pymoo fails
+
     F = np.random.default_rng(5).random((40, 2))
     assert zdt.spacing(F) == pytest.approx(float(SpacingIndicator()(F)), rel=1e-12)
 
@@ -200,15 +201,23 @@ def test_same_seed_same_result_and_evaluator_hook() -> None:
     assert not np.array_equal(a.X, c.X)
     with ThreadPoolExecutor(2) as ex:
         d = nsga2.minimize(
-            p, "improved", pop_size=20, generations=15, seed=7,
+            p,
+            "improved",
+            pop_size=20,
+            generations=15,
+            seed=7,
             evaluator=nsga2.pool_evaluator(ex, 3),
-        )  # fmt: skip
+        )
     np.testing.assert_array_equal(a.X, d.X)
     with ProcessPoolExecutor(2) as ex:  # the ZDT functions pickle
         e = nsga2.minimize(
-            p, "improved", pop_size=20, generations=3, seed=7,
+            p,
+            "improved",
+            pop_size=20,
+            generations=3,
+            seed=7,
             evaluator=nsga2.pool_evaluator(ex, 2),
-        )  # fmt: skip
+        )
     f = nsga2.minimize(p, "improved", pop_size=20, generations=3, seed=7)
     np.testing.assert_array_equal(e.X, f.X)
 
@@ -290,9 +299,18 @@ def test_pruning_survival_beats_one_pass_crowding_on_sp_and_hv(name: str) -> Non
     hv: dict[str, list[float]] = {"pruning": [], "crowding": []}
     for survival in sp:
         for seed in range(3):
-            r = nsga2.minimize(zdt.problem(name), "improved", pop_size=50, generations=3000,
-                               seed=seed, pc=0.9, pm=0.1, eta_c=20.0, eta_m=20.0,
-                               survival=survival)  # fmt: skip
+            r = nsga2.minimize(
+                zdt.problem(name),
+                "improved",
+                pop_size=50,
+                generations=3000,
+                seed=seed,
+                pc=0.9,
+                pm=0.1,
+                eta_c=20.0,
+                eta_m=20.0,
+                survival=survival,
+            )
             P = zdt.non_dominated(r.front()[1])
             sp[survival].append(zdt.spacing(P))
             hv[survival].append(zdt.hv(P))
@@ -403,8 +421,9 @@ def test_hv_tiebreak_survival_converges_closer_on_zdt1() -> None:
     pf = zdt.true_front("zdt1")
     out = {}
     for survival in ("pruning", "pruning-hv"):
-        r = nsga2.minimize(zdt.problem("zdt1"), "improved", pop_size=50, generations=500, seed=0,
-                           survival=survival)  # fmt: skip
+        r = nsga2.minimize(
+            zdt.problem("zdt1"), "improved", pop_size=50, generations=500, seed=0, survival=survival
+        )
         P = zdt.non_dominated(r.front()[1])
         out[survival] = (zdt.gd(P, pf), zdt.hv(P), r.evaluations)
     print(out)
@@ -524,9 +543,13 @@ def test_every_generation_spends_n_evaluations_in_one_batch() -> None:
     for algorithm in ("nsga2", "improved"):
         sizes.clear()
         r = nsga2.minimize(
-            zdt.problem("zdt3"), algorithm, pop_size=30, generations=25, seed=1,
+            zdt.problem("zdt3"),
+            algorithm,
+            pop_size=30,
+            generations=25,
+            seed=1,
             evaluator=counting,
-        )  # fmt: skip
+        )
         assert sizes == [30] * 26
         assert r.evaluations == 30 * 26
         np.testing.assert_array_equal(r.history.evaluations, 30 * np.arange(1, 27))
@@ -542,8 +565,14 @@ def test_survival_options_and_resume_refuses_the_other(tmp_path: Path) -> None:
     b.save(tmp_path / "b.npz")
     assert Result.load(tmp_path / "b.npz").survival == "pruning"
     with pytest.raises(nsga2.OptimisationError, match="survival 'pruning', not 'crowding'"):
-        nsga2.minimize(p, "improved", pop_size=20, generations=12, survival="crowding",
-                       resume=tmp_path / "b.npz")  # fmt: skip
+        nsga2.minimize(
+            p,
+            "improved",
+            pop_size=20,
+            generations=12,
+            survival="crowding",
+            resume=tmp_path / "b.npz",
+        )
     with pytest.raises(ValueError, match="survival must be one of"):
         nsga2.minimize(p, survival="spea2")
     c = nsga2.minimize(p, "improved", pop_size=20, generations=10, seed=3, survival="pruning-hv")
@@ -555,9 +584,13 @@ def test_survival_options_and_resume_refuses_the_other(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize(
     ("algo", "survival"),
-    [("ours-improved", "even"), ("ours-improved-hv", "pruning-hv"),
-     ("ours-improved-pcd", "pruning"), ("ours-nsga2-crowding", "crowding")],
-)  # fmt: skip
+    [
+        ("ours-improved", "even"),
+        ("ours-improved-hv", "pruning-hv"),
+        ("ours-improved-pcd", "pruning"),
+        ("ours-nsga2-crowding", "crowding"),
+    ],
+)
 def test_bench_zdt_runs_each_label_with_its_survival(algo: str, survival: str) -> None:
     """The benchmark's labels run the survival they name (at this seed and size the four
     survivals give four different fronts: SP 0.094, 0.059, 0.092, 0.077 for the improved
@@ -566,8 +599,14 @@ def test_bench_zdt_runs_each_label_with_its_survival(algo: str, survival: str) -
 
     cfg = {"pop_size": 12, "generations": 15, "pc": 0.9, "pm": 0.1, "eta_c": 20.0, "eta_m": 20.0}
     row = bench_zdt.run_one("zdt1", algo, 2, cfg)
-    r = nsga2.minimize(zdt.problem("zdt1"), algo.split("-")[1], pop_size=12, generations=15,
-                       seed=2, survival=survival)  # fmt: skip
+    r = nsga2.minimize(
+        zdt.problem("zdt1"),
+        algo.split("-")[1],
+        pop_size=12,
+        generations=15,
+        seed=2,
+        survival=survival,
+    )
     P = zdt.non_dominated(r.front()[1])
     assert row["SP"] == zdt.spacing(P) and row["HV"] == zdt.hv(P)
     assert row["evaluations"] == r.evaluations == 12 * 16

@@ -266,8 +266,11 @@ def _listening(port: int) -> set[str]:
             raw = bytes.fromhex(addr)
             # the kernel prints each 32-bit word in host (little-endian) order
             fixed = b"".join(raw[i : i + 4][::-1] for i in range(0, len(raw), 4))
-            out.add(str(ipaddress.ip_address(fixed)) if width == 8 else
-                    str(ipaddress.IPv6Address(fixed)))  # fmt: skip
+            out.add(
+                str(ipaddress.ip_address(fixed))
+                if width == 8
+                else str(ipaddress.IPv6Address(fixed))
+            )
     return out
 
 

@@ -138,16 +138,21 @@ def test_speeds_and_masses_average_the_conditions_and_take_the_worst_constraint(
     precharge constraint: the lightest load, where the static pressure is lowest."""
     X = np.array([TABLE1, [6.0, 70.0, 30.0, 8.0, 4.0]])
     one = {
-        (m, v): so.SuspensionProblem(so.ProblemSpec(
-            road=so.RoadSetup(duration_s=8.0, seeds=(3,), speeds_kmh=(v,)),
-            sprung_masses_kg=(m,),
-        )).evaluate(X)
-        for m in (2400.0, 1650.0) for v in (10.0, 20.0)
-    }  # fmt: skip
-    both = so.SuspensionProblem(so.ProblemSpec(
-        road=so.RoadSetup(duration_s=8.0, seeds=(3,), speeds_kmh=(10.0, 20.0)),
-        sprung_masses_kg=(2400.0, 1650.0),
-    ))  # fmt: skip
+        (m, v): so.SuspensionProblem(
+            so.ProblemSpec(
+                road=so.RoadSetup(duration_s=8.0, seeds=(3,), speeds_kmh=(v,)),
+                sprung_masses_kg=(m,),
+            )
+        ).evaluate(X)
+        for m in (2400.0, 1650.0)
+        for v in (10.0, 20.0)
+    }
+    both = so.SuspensionProblem(
+        so.ProblemSpec(
+            road=so.RoadSetup(duration_s=8.0, seeds=(3,), speeds_kmh=(10.0, 20.0)),
+            sprung_masses_kg=(2400.0, 1650.0),
+        )
+    )
     ev = both.evaluate(X)
     expect = np.mean([e.F for e in one.values()], axis=0)
     np.testing.assert_allclose(ev.F, expect, rtol=1e-12)
@@ -243,11 +248,19 @@ def test_kmeans_recovers_three_blobs() -> None:
 
 def hand_front() -> tuple[np.ndarray, np.ndarray]:
     """Three clusters, in SI units: soft (low accel, high deflection), balanced, stiff."""
-    F = np.array([
-        [0.20, 0.030, 2400.0], [0.22, 0.028, 2450.0], [0.24, 0.026, 2420.0],  # soft
-        [0.48, 0.016, 2300.0], [0.50, 0.015, 2250.0], [0.52, 0.014, 2280.0],  # balanced
-        [0.80, 0.008, 2900.0], [0.85, 0.007, 2950.0], [0.90, 0.006, 3000.0],  # stiff
-    ])  # fmt: skip
+    F = np.array(
+        [
+            [0.20, 0.030, 2400.0],
+            [0.22, 0.028, 2450.0],
+            [0.24, 0.026, 2420.0],  # soft
+            [0.48, 0.016, 2300.0],
+            [0.50, 0.015, 2250.0],
+            [0.52, 0.014, 2280.0],  # balanced
+            [0.80, 0.008, 2900.0],
+            [0.85, 0.007, 2950.0],
+            [0.90, 0.006, 3000.0],  # stiff
+        ]
+    )
     return F, np.repeat(np.arange(3), 3)
 
 
@@ -316,8 +329,9 @@ def test_cli_refuses_bounds_lower_above_upper(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     cfg = short_config(tmp_path, "bounds:\n  V0_L: [7, 2.5]\n")
-    rc, _, err = vb(capsys, "optimise", "suspension", "--config", str(cfg), "--out",
-                    str(tmp_path / "o"))  # fmt: skip
+    rc, _, err = vb(
+        capsys, "optimise", "suspension", "--config", str(cfg), "--out", str(tmp_path / "o")
+    )
     assert_one_line_error(rc, err, "bounds of 'V0_L': lower 7 is not below upper 2.5")
 
 
@@ -331,8 +345,19 @@ def test_cli_refuses_a_resume_file_of_another_problem(
     toy = nsga2.Problem("zdt1", zdt1, np.zeros(5), np.ones(5), n_obj=2)
     ckpt = tmp_path / "zdt1.npz"
     nsga2.minimize(toy, pop_size=8, generations=1, seed=0).save(ckpt)
-    rc, _, err = vb(capsys, "optimise", "suspension", "--config", str(short_config(tmp_path)),
-                    "--pop", "8", "--resume", str(ckpt), "--out", str(tmp_path / "o"))  # fmt: skip
+    rc, _, err = vb(
+        capsys,
+        "optimise",
+        "suspension",
+        "--config",
+        str(short_config(tmp_path)),
+        "--pop",
+        "8",
+        "--resume",
+        str(ckpt),
+        "--out",
+        str(tmp_path / "o"),
+    )
     assert_one_line_error(rc, err, "it is a run of problem 'zdt1'")
     assert not (tmp_path / "o").exists()
 
@@ -343,8 +368,19 @@ def test_cli_hosts_bench_zdt(
     from vbench_cli import optimise
 
     if optimise.BENCH_ZDT.exists():
-        rc, out, err = vb(capsys, "optimise", "bench-zdt", "--seeds", "1", "--generations", "2",
-                          "--problems", "zdt1", "--algorithms", "ours-nsga2")  # fmt: skip
+        rc, out, err = vb(
+            capsys,
+            "optimise",
+            "bench-zdt",
+            "--seeds",
+            "1",
+            "--generations",
+            "2",
+            "--problems",
+            "zdt1",
+            "--algorithms",
+            "ours-nsga2",
+        )
         assert rc == 0, err
         assert "ZDT benchmark" in out
     monkeypatch.setattr(optimise, "BENCH_ZDT", tmp_path / "bench_zdt.py")
@@ -357,8 +393,21 @@ def test_cli_run_writes_everything_refuses_overwrite_and_resumes(
 ) -> None:
     cfg = str(short_config(tmp_path))
     out = tmp_path / "designs"
-    rc, stdout, err = vb(capsys, "optimise", "suspension", "--config", cfg, "--pop", "8",
-                         "--generations", "2", "--out", str(out), "--seed", "3")  # fmt: skip
+    rc, stdout, err = vb(
+        capsys,
+        "optimise",
+        "suspension",
+        "--config",
+        cfg,
+        "--pop",
+        "8",
+        "--generations",
+        "2",
+        "--out",
+        str(out),
+        "--seed",
+        "3",
+    )
     assert rc == 0, err
     progress = [ln for ln in stdout.splitlines() if ln.startswith("gen ")]
     assert len(progress) == 2 and "evals" in progress[0] and "HV" in progress[0]
@@ -372,15 +421,38 @@ def test_cli_run_writes_everything_refuses_overwrite_and_resumes(
     assert set(so.VARIABLES + so.OBJECTIVES) <= set(front.dtype.names)
     # a second run into the same folder is refused, and leaves the files alone
     before = (out / "front.csv").read_bytes()
-    rc, _, err = vb(capsys, "optimise", "suspension", "--config", cfg, "--pop", "8",
-                    "--generations", "2", "--out", str(out))  # fmt: skip
+    rc, _, err = vb(
+        capsys,
+        "optimise",
+        "suspension",
+        "--config",
+        cfg,
+        "--pop",
+        "8",
+        "--generations",
+        "2",
+        "--out",
+        str(out),
+    )
     assert_one_line_error(rc, err, "exists; refusing to overwrite it")
     assert (out / "front.csv").read_bytes() == before
     # resume: two more generations into a new folder
     out2 = tmp_path / "more"
-    rc, stdout, err = vb(capsys, "optimise", "suspension", "--config", cfg, "--pop", "8",
-                         "--generations", "4", "--resume", str(out / "resume.npz"),
-                         "--out", str(out2))  # fmt: skip
+    rc, stdout, err = vb(
+        capsys,
+        "optimise",
+        "suspension",
+        "--config",
+        cfg,
+        "--pop",
+        "8",
+        "--generations",
+        "4",
+        "--resume",
+        str(out / "resume.npz"),
+        "--out",
+        str(out2),
+    )
     assert rc == 0, err
     assert [ln.split()[1] for ln in stdout.splitlines() if ln.startswith("gen ")] == [
         "3/4",
@@ -392,8 +464,12 @@ def test_cli_run_writes_everything_refuses_overwrite_and_resumes(
 def test_installed_vbench_prints_one_line_and_exits_2(tmp_path: Path) -> None:
     r = subprocess.run(
         [vbench_exe(), "optimise", "suspension", "--pop", "0", "--out", str(tmp_path / "o")],
-        capture_output=True, text=True, timeout=60,
-    )  # fmt: skip
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert r.returncode == 2
-    assert r.stderr.strip() == "vbench: error: --pop must be >= 4 (a population to sort and " \
-        "select), got 0"  # fmt: skip
+    assert (
+        r.stderr.strip() == "vbench: error: --pop must be >= 4 (a population to sort and "
+        "select), got 0"
+    )

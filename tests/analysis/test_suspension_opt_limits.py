@@ -38,10 +38,17 @@ def test_limit_constraints_are_the_limit_margins(problem: so.SuspensionProblem) 
     w, wd, _ = problem.roads[0]
     from vbench_physics.model import simulate
 
-    r = simulate(problem.vehicle, SuspensionConfig("t", "hydropneumatic", v, "x", ""), w, wd,
-                 problem.spec.road.fs_hz, problem.actuator)  # fmt: skip
-    rep = limits.from_trace(SuspensionConfig("t", "hydropneumatic", v, "x", ""), problem.vehicle,
-                            r.aux)  # fmt: skip
+    r = simulate(
+        problem.vehicle,
+        SuspensionConfig("t", "hydropneumatic", v, "x", ""),
+        w,
+        wd,
+        problem.spec.road.fs_hz,
+        problem.actuator,
+    )
+    rep = limits.from_trace(
+        SuspensionConfig("t", "hydropneumatic", v, "x", ""), problem.vehicle, r.aux
+    )
     np.testing.assert_allclose(ev.G[1, 3:], [rep.margins[n] for n in names], rtol=1e-9)
 
 

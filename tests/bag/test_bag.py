@@ -107,8 +107,12 @@ def test_close_fsyncs_the_mcap_then_metadata_yaml_then_the_folders(
     monkeypatch.setattr(os, "fsync", fsync)
     w.close({"outcome": "completed"})
     folder = os.path.realpath(w.folder)
-    assert synced == [f"{folder}/{mcap_name(w.folder).name}", f"{folder}/metadata.yaml.part",
-                      folder, os.path.realpath(tmp_path)]  # fmt: skip
+    assert synced == [
+        f"{folder}/{mcap_name(w.folder).name}",
+        f"{folder}/metadata.yaml.part",
+        folder,
+        os.path.realpath(tmp_path),
+    ]
     assert not (w.folder / "metadata.yaml.part").exists()
 
 
@@ -157,8 +161,11 @@ def test_a_killed_writer_leaves_every_channel_and_rosbag2s_record(tmp_path: Path
     contract topic, /vbench/estop (never published) too, each with its contract QoS as
     ``metadata.yaml`` would list it, and the open-time ``rosbag2`` record."""
     folder = tmp_path / "killed"
-    p = subprocess.Popen([sys.executable, "-c", KILLED_WRITER, str(folder), "10", str(T0)],
-                         stdout=subprocess.PIPE, text=True)  # fmt: skip
+    p = subprocess.Popen(
+        [sys.executable, "-c", KILLED_WRITER, str(folder), "10", str(T0)],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
     try:
         assert p.stdout is not None and p.stdout.readline().strip() == "flushed"
     finally:

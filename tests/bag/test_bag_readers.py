@@ -55,12 +55,37 @@ def fresh_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A short accelerated run through real processes and DDS."""
     out = tmp_path_factory.mktemp("fresh")
     lo, _, hi = os.environ.get("VBENCH_TEST_DOMAINS", "1-100").partition("-")
-    env = dict(os.environ, ROS_DOMAIN_ID=str((os.getpid() % (int(hi) - int(lo) + 1)) + int(lo)),
-               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")  # fmt: skip
-    r = subprocess.run([vbench_exe(), "run", "--suspension", "hp_original", "--road", "D",
-                        "--speed-kmh", "15", "--duration-s", "3", "--seed", "2",
-                        "--highpass-hz", "0.1", "--out", str(out), "--name", "fresh"],
-                       capture_output=True, text=True, env=env, timeout=600)  # fmt: skip
+    env = dict(
+        os.environ,
+        ROS_DOMAIN_ID=str((os.getpid() % (int(hi) - int(lo) + 1)) + int(lo)),
+        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+    )
+    r = subprocess.run(
+        [
+            vbench_exe(),
+            "run",
+            "--suspension",
+            "hp_original",
+            "--road",
+            "D",
+            "--speed-kmh",
+            "15",
+            "--duration-s",
+            "3",
+            "--seed",
+            "2",
+            "--highpass-hz",
+            "0.1",
+            "--out",
+            str(out),
+            "--name",
+            "fresh",
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=600,
+    )
     assert r.returncode == 0, r.stderr[-2000:]
     return out / "fresh"
 
@@ -136,9 +161,21 @@ def test_schemas_are_rosbag2s_byte_for_byte(bag: Path) -> None:
 def test_rerun_converts_without_a_warning(bag: Path, tmp_path: Path) -> None:
     """No WARN or ERROR line but the one rosbag2's own bags get (ROSBAG2_TWICE)."""
     rrd = tmp_path / "out.rrd"
-    r = subprocess.run([str(BIN / "rerun"), "mcap", "convert", str(mcap_file(bag)),
-                        "--application-id", "vbench", "-o", str(rrd)],
-                       capture_output=True, text=True, timeout=600)  # fmt: skip
+    r = subprocess.run(
+        [
+            str(BIN / "rerun"),
+            "mcap",
+            "convert",
+            str(mcap_file(bag)),
+            "--application-id",
+            "vbench",
+            "-o",
+            str(rrd),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert r.returncode == 0, r.stderr[-2000:]
     problems = _log_problems(r.stdout + r.stderr)
     assert not problems, problems
@@ -149,8 +186,12 @@ def _rerun_check(path: Path, full: bool = True) -> list[str]:
     """``rerun mcap check`` (the shipped CLI; ``--full``: with the header stamps too) on one
     file: its ``ok``/``PROBLEM`` rows, after asserting that it ran and logged no warning."""
     args = ["--full"] if full else []
-    r = subprocess.run([str(BIN / "rerun"), "mcap", "check", *args, str(path)],
-                       capture_output=True, text=True, timeout=600)  # fmt: skip
+    r = subprocess.run(
+        [str(BIN / "rerun"), "mcap", "check", *args, str(path)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert r.returncode == 0, r.stderr[-2000:]
     problems = _log_problems(r.stdout + r.stderr)
     assert not problems, problems
@@ -173,12 +214,18 @@ def _legacy_info(info: dict) -> dict:
     one, as the recorder listed it then: one topic, every publisher's offered QoS."""
     topics = info["topics_with_message_count"]
     status = [t for t in topics if t["topic_metadata"]["name"] in STATUS_NODE]
-    merged = dict(status[0]["topic_metadata"], name=contract.LEGACY_STATUS, offered_qos_profiles=[
-        q for t in status for q in t["topic_metadata"]["offered_qos_profiles"]])  # fmt: skip
+    merged = dict(
+        status[0]["topic_metadata"],
+        name=contract.LEGACY_STATUS,
+        offered_qos_profiles=[
+            q for t in status for q in t["topic_metadata"]["offered_qos_profiles"]
+        ],
+    )
     rest = [t for t in topics if t not in status]
     n = sum(t["message_count"] for t in status)
-    return dict(info, topics_with_message_count=[
-        {"topic_metadata": merged, "message_count": n}, *rest])  # fmt: skip
+    return dict(
+        info, topics_with_message_count=[{"topic_metadata": merged, "message_count": n}, *rest]
+    )
 
 
 def _legacy_status(src: Path, dst: Path) -> int:
@@ -204,9 +251,14 @@ def _legacy_status(src: Path, dst: Path) -> int:
         yaml.safe_dump({"rosbag2_bagfile_information": info}, sort_keys=False)
     )
     legacy = info["topics_with_message_count"][0]["topic_metadata"]  # its channel says the same
-    legacy_meta = channel_metadata(TopicInfo(
-        legacy["name"], legacy["type"], tuple(legacy["offered_qos_profiles"]),
-        legacy["type_description_hash"]))  # fmt: skip
+    legacy_meta = channel_metadata(
+        TopicInfo(
+            legacy["name"],
+            legacy["type"],
+            tuple(legacy["offered_qos_profiles"]),
+            legacy["type_description_hash"],
+        )
+    )
     with open(mcap_file(src), "rb") as fh, open(dst / mcap_file(src).name, "xb") as out:
         w = Writer(out, use_chunking=True, chunk_size=1 << 30)  # chunks end where src's do
         w.start(profile="ros2", library="test")
@@ -221,8 +273,7 @@ def _legacy_status(src: Path, dst: Path) -> int:
                 meta = dict(rec.metadata)
                 if rec.name == "rosbag2":  # the mapping itself, as rosbag2 writes it
                     old = yaml.safe_load(meta["serialized_metadata"])
-                    meta["serialized_metadata"] = yaml.safe_dump(_legacy_info(old),
-                                                                 sort_keys=False)  # fmt: skip
+                    meta["serialized_metadata"] = yaml.safe_dump(_legacy_info(old), sort_keys=False)
                 w.add_metadata(rec.name, meta)
             elif isinstance(rec, Message):
                 ch = channels[rec.channel_id]
@@ -237,8 +288,9 @@ def _legacy_status(src: Path, dst: Path) -> int:
                     out_channel[topic] = w.register_channel(
                         topic, ch.message_encoding, out_schema[sc.id], meta
                     )
-                w.add_message(out_channel[topic], rec.log_time, rec.data, rec.publish_time,
-                              rec.sequence)  # fmt: skip
+                w.add_message(
+                    out_channel[topic], rec.log_time, rec.data, rec.publish_time, rec.sequence
+                )
 
         for rec in StreamReader(fh, emit_chunks=True).records:
             if isinstance(rec, Chunk):
@@ -264,8 +316,9 @@ def legacy_ref(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str
 
 
 def _vbench(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([vbench_exe(), *args], capture_output=True, text=True, timeout=600,
-                          stdin=subprocess.DEVNULL)  # fmt: skip
+    return subprocess.run(
+        [vbench_exe(), *args], capture_output=True, text=True, timeout=600, stdin=subprocess.DEVNULL
+    )
 
 
 def test_legacy_status_bags_stay_readable(
@@ -285,8 +338,11 @@ def test_legacy_status_bags_stay_readable(
     for run in RUNS:
         with AnyReader([old_ref / run]) as rd:
             conns = [c for c in rd.connections if c.topic == contract.LEGACY_STATUS]
-            names = {st.name for c, _, raw in rd.messages(connections=conns)
-                     for st in rd.deserialize(raw, c.msgtype).status}  # fmt: skip
+            names = {
+                st.name
+                for c, _, raw in rd.messages(connections=conns)
+                for st in rd.deserialize(raw, c.msgtype).status
+            }
         assert names == set(STATUS_NODE.values())
         r = _vbench("bag", "recover", str(old_ref / run), "--json")
         assert r.returncode == 0, r.stderr[-2000:]
@@ -301,8 +357,9 @@ def test_legacy_status_bags_stay_readable(
     v = json.loads(r.stdout)
     assert v["truncated"] and 0 < v["messages"][contract.LEGACY_STATUS] < moved["air_spring"]
     info = yaml.safe_load((crashed / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
-    listed = {t["topic_metadata"]["name"]: t["message_count"]
-              for t in info["topics_with_message_count"]}  # fmt: skip
+    listed = {
+        t["topic_metadata"]["name"]: t["message_count"] for t in info["topics_with_message_count"]
+    }
     assert listed[contract.LEGACY_STATUS] == v["messages"][contract.LEGACY_STATUS]
     new, old = _vbench("compare", str(REF), "--json"), _vbench("compare", str(old_ref), "--json")
     assert new.returncode == old.returncode == 0, old.stderr[-2000:]
@@ -354,8 +411,11 @@ def test_rerun_checks_a_topic_not_a_channel(tmp_path: Path) -> None:
     per publisher changes nothing (and rosbag2 writes one channel per topic name); only
     separate topic names pass. If a Rerun release checks channels instead, this test fails."""
     verdicts = {}
-    for name, per_channel, per_topic in [("one", False, False), ("channels", True, False),
-                                         ("topics", False, True)]:  # fmt: skip
+    for name, per_channel, per_topic in [
+        ("one", False, False),
+        ("channels", True, False),
+        ("topics", False, True),
+    ]:
         path = tmp_path / f"{name}.mcap"
         _two_publishers(path, per_channel, per_topic)
         verdicts[name] = {ln.split()[0] for ln in _rerun_check(path, full=False)}

@@ -33,8 +33,9 @@ def test_recovery_of_a_truncated_reference_bag_equals_its_complete_chunks(
 
     src_mcap = SRC / "hp_original_0.mcap"
     with open(src_mcap, "rb") as fh:
-        chunks = sorted(make_reader(fh).get_summary().chunk_indexes,
-                        key=lambda c: c.chunk_start_offset)  # fmt: skip
+        chunks = sorted(
+            make_reader(fh).get_summary().chunk_indexes, key=lambda c: c.chunk_start_offset
+        )
     raw = src_mcap.read_bytes()
     n_bytes = int(len(raw) * cut)
     complete = [c for c in chunks if c.chunk_start_offset + c.chunk_length <= n_bytes]

@@ -45,8 +45,11 @@ def _ours(bag) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     out = {}
     for t in STREAMS:
         f = bag.fields[t.name]
-        vals = (np.column_stack([f["accel"], f["cov0"]]) if "accel" in f else
-                np.column_stack([f["position"], f["velocity"], f["effort"]]))  # fmt: skip
+        vals = (
+            np.column_stack([f["accel"], f["cov0"]])
+            if "accel" in f
+            else np.column_stack([f["position"], f["velocity"], f["effort"]])
+        )
         out[t.name] = (bag.stamps[t.name], vals)
     return out
 

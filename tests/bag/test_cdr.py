@@ -18,8 +18,13 @@ def _ros_joint_state(sec: int, nsec: int, frame: str, names, p, v, e) -> bytes:
     h = TS.types["std_msgs/msg/Header"](
         stamp=TS.types["builtin_interfaces/msg/Time"](sec=sec, nanosec=nsec), frame_id=frame
     )
-    msg = TS.types[JS](header=h, name=list(names), position=np.array(p, float),
-                       velocity=np.array(v, float), effort=np.array(e, float))  # fmt: skip
+    msg = TS.types[JS](
+        header=h,
+        name=list(names),
+        position=np.array(p, float),
+        velocity=np.array(v, float),
+        effort=np.array(e, float),
+    )
     return bytes(TS.serialize_cdr(msg, JS))
 
 
@@ -101,6 +106,11 @@ def test_time_bytes_equal_rosbags() -> None:
 def test_header_stamp_never_raises() -> None:
     js = cdr.JointStateCodec("actuator", ["actuator"], 1, 0, 0).encode(12, 345, (0.5,))
     assert cdr.header_stamp_ns(js) == 12 * 10**9 + 345
-    for bad in (b"", b"\x00\x01\x00\x00", js[:11], b"\x01\x00" + js[2:],  # big-endian CDR
-                b"\x00\x01\x00\x00" + b"\x00" * 4 + (10**9).to_bytes(4, "little")):
+    for bad in (
+        b"",
+        b"\x00\x01\x00\x00",
+        js[:11],
+        b"\x01\x00" + js[2:],  # big-endian CDR
+        b"\x00\x01\x00\x00" + b"\x00" * 4 + (10**9).to_bytes(4, "little"),
+    ):
         assert cdr.header_stamp_ns(bad) is None

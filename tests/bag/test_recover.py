@@ -48,10 +48,10 @@ def _write_bag(folder: Path, monkeypatch: pytest.MonkeyPatch, close: bool = True
         sec, ns = divmod(stamp, 10**9)
         w.write(STREAMS[0].name, js1.encode(sec, ns, (0.001 * k,), (0.1,)), stamp + 5, stamp)
         w.write(STREAMS[1].name, js1.encode(sec, ns, (0.002 * k,), (0.2,)), stamp + 6, stamp)
-        w.write(STREAMS[2].name, imu.encode(sec, ns, [float(k)] * cdr.IMU_DOUBLES), stamp + 7,
-                stamp)  # fmt: skip
-        w.write(STREAMS[3].name, js2.encode(sec, ns, (0.1, 0.05), (), (0.0, 0.0)), stamp + 8,
-                stamp)  # fmt: skip
+        w.write(
+            STREAMS[2].name, imu.encode(sec, ns, [float(k)] * cdr.IMU_DOUBLES), stamp + 7, stamp
+        )
+        w.write(STREAMS[3].name, js2.encode(sec, ns, (0.1, 0.05), (), (0.0, 0.0)), stamp + 8, stamp)
         if k % 100 == 0:
             w.write(contract.STATUS_ROAD.name, _status(), stamp + 9, stamp)
     if close:
@@ -152,13 +152,15 @@ def test_byte_flips_at_many_places(small: tuple[Path, dict], tmp_path: Path) -> 
     data = (src / "bag_0.mcap").read_bytes()
     # and the footer's summary_start (byte 4 of it: it then points past the end of the file)
     footer_start = len(data) - 37 + 9 + 4
-    positions = sorted({*range(8, len(data), len(data) // 37), len(data) - 30, len(data) - 3,
-                        footer_start})  # fmt: skip
+    positions = sorted(
+        {*range(8, len(data), len(data) // 37), len(data) - 30, len(data) - 3, footer_start}
+    )
     with open(src / "bag_0.mcap", "rb") as fh:
         chunks = make_reader(fh).get_summary().chunk_indexes
     # a chunk's compressed records start after opcode, length and 8+8+8+4+4+len("zstd")+8 bytes
-    payload = [(c.chunk_start_offset + 9 + 44, c.chunk_start_offset + c.chunk_length)
-               for c in chunks]  # fmt: skip
+    payload = [
+        (c.chunk_start_offset + 9 + 44, c.chunk_start_offset + c.chunk_length) for c in chunks
+    ]
     outcomes = {"recovered": 0, "refused": 0, "in_chunk": 0}
     for i, pos in enumerate(positions):
         case = tmp_path / f"flip{i}" / "bag"
@@ -201,8 +203,10 @@ def test_truncation_at_many_offsets(small: tuple[Path, dict], tmp_path: Path) ->
     src, original = small
     data = (src / "bag_0.mcap").read_bytes()
     with open(src / "bag_0.mcap", "rb") as fh:
-        first = min(c.chunk_start_offset + c.chunk_length
-                    for c in make_reader(fh).get_summary().chunk_indexes)  # fmt: skip
+        first = min(
+            c.chunk_start_offset + c.chunk_length
+            for c in make_reader(fh).get_summary().chunk_indexes
+        )
     for i, cut in enumerate([4, 20, *range(200, len(data), len(data) // 11), len(data) - 1]):
         case = tmp_path / f"cut{i}" / "bag"
         shutil.copytree(src, case)
@@ -362,8 +366,9 @@ def test_bar_flipped_reference_bag_is_never_completed(tmp_path: Path) -> None:
     shutil.copytree(src, case)
     f = bagmod.mcap_file(case)
     with open(f, "rb") as fh:
-        chunks = sorted(make_reader(fh).get_summary().chunk_indexes,
-                        key=lambda c: c.chunk_start_offset)  # fmt: skip
+        chunks = sorted(
+            make_reader(fh).get_summary().chunk_indexes, key=lambda c: c.chunk_start_offset
+        )
     ci = chunks[len(chunks) // 2]
     data = bytearray(f.read_bytes())
     data[ci.chunk_start_offset + ci.chunk_length // 2] ^= 0x01
@@ -371,8 +376,13 @@ def test_bar_flipped_reference_bag_is_never_completed(tmp_path: Path) -> None:
     with pytest.raises(BagReadError, match="recover"):
         load(case)
     env = dict(os.environ)
-    out = subprocess.run([vbench_exe(), "bag", "recover", str(case), "--json"],
-                         capture_output=True, text=True, env=env, timeout=300)  # fmt: skip
+    out = subprocess.run(
+        [vbench_exe(), "bag", "recover", str(case), "--json"],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+    )
     assert out.returncode == 0, out.stderr
     res = json.loads(out.stdout)
     assert res["outcome"] == "recovered" and not res["intact"]
@@ -394,6 +404,10 @@ def _count(bag: Path, topic: str) -> int:
 def test_not_an_mcap_is_refused_in_one_line(tmp_path: Path) -> None:
     (tmp_path / "junk").mkdir()
     (tmp_path / "junk" / "junk_0.mcap").write_bytes(b"hello, not an mcap\n" * 5)
-    out = subprocess.run([vbench_exe(), "bag", "recover", str(tmp_path / "junk")],
-                         capture_output=True, text=True, timeout=120)  # fmt: skip
+    out = subprocess.run(
+        [vbench_exe(), "bag", "recover", str(tmp_path / "junk")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert out.returncode == 2 and out.stderr.count("\n") == 1 and "not an MCAP" in out.stderr

@@ -115,15 +115,23 @@ def test_a_missing_metadata_yaml_is_rebuilt(tmp_path, reference) -> None:
     res = _recover(case)
     assert res["metadata_rebuilt"] and not res["intact"] and not res["damaged_copy"]
     info = yaml.safe_load((case / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
-    for key in ("message_count", "starting_time", "duration", "custom_data",
-                "relative_file_paths", "storage_identifier"):  # fmt: skip
+    for key in (
+        "message_count",
+        "starting_time",
+        "duration",
+        "custom_data",
+        "relative_file_paths",
+        "storage_identifier",
+    ):
         assert info[key] == original[key], key
     by_topic = {t["topic_metadata"]["name"]: t for t in info["topics_with_message_count"]}
     for t in original["topics_with_message_count"]:
         got = by_topic[t["topic_metadata"]["name"]]
         assert got["message_count"] == t["message_count"]
-        assert got["topic_metadata"]["offered_qos_profiles"] == (
-            t["topic_metadata"]["offered_qos_profiles"])  # fmt: skip
+        assert (
+            got["topic_metadata"]["offered_qos_profiles"]
+            == (t["topic_metadata"]["offered_qos_profiles"])
+        )
     with AnyReader([case]) as reader:
         assert sum(1 for _ in reader.messages()) == sum(reference["counts"].values())
 
@@ -144,8 +152,9 @@ def test_a_flipped_chunk_crc_field_keeps_its_messages(tmp_path, reference) -> No
     """Defect 5: the CRC field alone is hit; the data and the index agree."""
     case = _copy(tmp_path)
     with open(case / MCAP, "rb") as fh:
-        chunks = sorted(make_reader(fh).get_summary().chunk_indexes,
-                        key=lambda c: c.chunk_start_offset)  # fmt: skip
+        chunks = sorted(
+            make_reader(fh).get_summary().chunk_indexes, key=lambda c: c.chunk_start_offset
+        )
     crc_at = chunks[len(chunks) // 2].chunk_start_offset + 9 + 24
     data = bytearray((case / MCAP).read_bytes())
     data[crc_at + 1] ^= 0x40

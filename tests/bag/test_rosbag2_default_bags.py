@@ -55,8 +55,13 @@ def _write(folder: Path, case: str) -> dict[str, int]:
     for k, name in enumerate(names):
         part = msgs[k * per : (k + 1) * per]
         with open(folder / name, "wb") as fh:
-            w = Writer(fh, chunk_size=768 * 1024, compression=compression, index_types=index,
-                       enable_crcs=crcs)  # fmt: skip
+            w = Writer(
+                fh,
+                chunk_size=768 * 1024,
+                compression=compression,
+                index_types=index,
+                enable_crcs=crcs,
+            )
             w.start(profile="ros2", library="rosbag2 (a test's imitation)")
             w.add_metadata("rosbag2", {"serialized_metadata": ""})  # at open, as rosbag2 does
             sids: dict[int, int] = {}
@@ -72,15 +77,21 @@ def _write(folder: Path, case: str) -> dict[str, int]:
                 counts[ch.topic] = counts.get(ch.topic, 0) + 1
             w.finish()
         times = [m.log_time for _, _, m in part]
-        files.append({"path": name, "starting_time": {"nanoseconds_since_epoch": min(times)},
-                      "duration": {"nanoseconds": max(times) - min(times)},
-                      "message_count": len(part)})  # fmt: skip
+        files.append(
+            {
+                "path": name,
+                "starting_time": {"nanoseconds_since_epoch": min(times)},
+                "duration": {"nanoseconds": max(times) - min(times)},
+                "message_count": len(part),
+            }
+        )
     topics = {}
     for _, ch, _ in msgs:
         topics.setdefault(ch.topic, ch)
     start = min(f["starting_time"]["nanoseconds_since_epoch"] for f in files)
-    end = max(f["starting_time"]["nanoseconds_since_epoch"] + f["duration"]["nanoseconds"]
-              for f in files)  # fmt: skip
+    end = max(
+        f["starting_time"]["nanoseconds_since_epoch"] + f["duration"]["nanoseconds"] for f in files
+    )
     info = {
         "version": 9,
         "storage_identifier": "mcap",
@@ -88,11 +99,18 @@ def _write(folder: Path, case: str) -> dict[str, int]:
         "starting_time": {"nanoseconds_since_epoch": start},
         "message_count": len(msgs),
         "topics_with_message_count": [
-            {"topic_metadata": {"name": t, "type": "", "serialization_format": "cdr",
-                                "offered_qos_profiles": yaml.safe_load(
-                                    ch.metadata.get("offered_qos_profiles", "[]")),
-                                "type_description_hash": ch.metadata.get("topic_type_hash", "")},
-             "message_count": counts.get(t, 0)}
+            {
+                "topic_metadata": {
+                    "name": t,
+                    "type": "",
+                    "serialization_format": "cdr",
+                    "offered_qos_profiles": yaml.safe_load(
+                        ch.metadata.get("offered_qos_profiles", "[]")
+                    ),
+                    "type_description_hash": ch.metadata.get("topic_type_hash", ""),
+                },
+                "message_count": counts.get(t, 0),
+            }
             for t, ch in topics.items()
         ],
         "compression_format": "",
@@ -101,7 +119,7 @@ def _write(folder: Path, case: str) -> dict[str, int]:
         "files": files,
         "custom_data": run,
         "ros_distro": "jazzy",
-    }  # fmt: skip
+    }
     (folder / "metadata.yaml").write_text(
         yaml.safe_dump({"rosbag2_bagfile_information": info}, sort_keys=False)
     )
@@ -135,7 +153,8 @@ def test_compare_view_replay_and_recover_read_it(tmp_path, reference, case) -> N
     assert {t: n for t, n in res["messages"].items() if n} == counts
     assert (bag / "metadata.yaml").read_bytes() == meta_before  # left alone
     assert sorted(p.name for p in bag.iterdir()) == sorted(
-        ["metadata.yaml", *(f"hp_original_{k}.mcap" for k in range(CASES[case][3]))])  # fmt: skip
+        ["metadata.yaml", *(f"hp_original_{k}.mcap" for k in range(CASES[case][3]))]
+    )
 
     view = vbench_inprocess("view", str(bag), "--save", str(tmp_path / "v.rrd"))
     assert view.returncode == 0, view.stderr

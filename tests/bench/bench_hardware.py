@@ -41,8 +41,12 @@ from vbench_core import contract  # noqa: E402
 def bench_env() -> dict[str, str]:
     lo, _, hi = os.environ.get("VBENCH_TEST_DOMAINS", "1-100").partition("-")
     dom = os.environ.get("ROS_DOMAIN_ID") or str(random.randint(int(lo), int(hi)))
-    return dict(os.environ, ROS_DOMAIN_ID=dom, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-                PYTHONUNBUFFERED="1")  # fmt: skip
+    return dict(
+        os.environ,
+        ROS_DOMAIN_ID=dom,
+        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+        PYTHONUNBUFFERED="1",
+    )
 
 
 def lead(duration_s: float, busy: bool) -> None:
@@ -66,17 +70,33 @@ def lead(duration_s: float, busy: bool) -> None:
             mg = np.array(margin) * 1e-6
             gaps = np.diff(np.array(arrival)) * 1e-6
             lead_ms = contract.SETPOINT_LEAD_S * 1e3
-            print(f"outcome {s['outcome']} (exit {rc}), {mg.size} setpoints, busy core: {busy}, "
-                  f"load average {os.getloadavg()[0]:.1f}")
-            print(f"setpoint margin before its play time: p50 {np.percentile(mg, 50):.1f} ms, "
-                  f"p1 {np.percentile(mg, 1):.1f} ms, min {mg.min():.1f} ms "
-                  f"= {mg.min() / lead_ms:.2f} of the {lead_ms:g} ms lead")
-            print(f"setpoint arrival gaps: p99 {np.percentile(gaps, 99):.2f} ms, "
-                  f"max {gaps.max():.1f} ms (= {gaps.max() / lead_ms:.2f} of the lead)")
+            print(
+                f"outcome {s['outcome']} (exit {rc}), {mg.size} setpoints, busy core: {busy}, "
+                f"load average {os.getloadavg()[0]:.1f}"
+            )
+            print(
+                f"setpoint margin before its play time: p50 {np.percentile(mg, 50):.1f} ms, "
+                f"p1 {np.percentile(mg, 1):.1f} ms, min {mg.min():.1f} ms "
+                f"= {mg.min() / lead_ms:.2f} of the {lead_ms:g} ms lead"
+            )
+            print(
+                f"setpoint arrival gaps: p99 {np.percentile(gaps, 99):.2f} ms, "
+                f"max {gaps.max():.1f} ms (= {gaps.max() / lead_ms:.2f} of the lead)"
+            )
             print("  (both at the recorder: its own lag adds in; the driver's view follows)")
             last = statuses(Path(tmp) / "lead", "vbench_sim_bench")[-1][1]
-            print("stand-in: " + ", ".join(f"{k} {last.get(k)}" for k in (
-                "setpoints_played", "setpoints_late", "setpoints_dropped", "underruns")))
+            print(
+                "stand-in: "
+                + ", ".join(
+                    f"{k} {last.get(k)}"
+                    for k in (
+                        "setpoints_played",
+                        "setpoints_late",
+                        "setpoints_dropped",
+                        "underruns",
+                    )
+                )
+            )
     finally:
         procs.end_all()
 
@@ -94,7 +114,8 @@ def latency(repeat: int) -> None:
                     extra: list[str] = []
                     if how == "limit":
                         lim = yaml.safe_load(
-                            (REPO / "bench_nodes/vbench_core/config/safety.yaml").read_text())
+                            (REPO / "bench_nodes/vbench_core/config/safety.yaml").read_text()
+                        )
                         lim.update(travel_warn_m=0.004, travel_trip_m=0.006)
                         (t / "tight.yaml").write_text(yaml.safe_dump(lim))
                         extra = ["--safety", str(t / "tight.yaml")]
@@ -108,15 +129,21 @@ def latency(repeat: int) -> None:
                     except AssertionError as exc:  # the run ended before the actor acted
                         print(f"{how}: no figure: {str(exc)[:160]}", flush=True)
                         continue
-                    if how != "limit" and how not in s["outcome_reason"] and (
-                        (how == "estop" and "e-stop" not in s["outcome_reason"])
-                        or (how == "rogue" and "rogue" not in s["outcome_reason"])
+                    if (
+                        how != "limit"
+                        and how not in s["outcome_reason"]
+                        and (
+                            (how == "estop" and "e-stop" not in s["outcome_reason"])
+                            or (how == "rogue" and "rogue" not in s["outcome_reason"])
+                        )
                     ):
                         print(f"{how}: no figure: tripped first on {s['outcome_reason']}")
                         continue
                     bench = [kv for _, kv in statuses(t / how, "vbench_sim_bench")]
-                    taper = next((int(kv["taper_start_ns"]) for kv in bench
-                                  if kv.get("taper_start_ns")), None)  # fmt: skip
+                    taper = next(
+                        (int(kv["taper_start_ns"]) for kv in bench if kv.get("taper_start_ns")),
+                        None,
+                    )
                     if how == "limit":
                         from vbench_bag.reader import load
 
@@ -128,14 +155,19 @@ def latency(repeat: int) -> None:
                         t_off = json.loads((t / "a.json").read_text())["action_ns"]
                     if how == "limit" and taper is not None:
                         rows["limit"].append((taper - t_off) * 1e-6)  # both the bench's clock
-                    got = next((int(kv["estop_wall_ns"]) for kv in bench
-                                if kv.get("estop_wall_ns")), None)  # fmt: skip
+                    got = next(
+                        (int(kv["estop_wall_ns"]) for kv in bench if kv.get("estop_wall_ns")), None
+                    )
                     if how != "limit" and got is not None:  # both this host's wall clock
                         rows["estop" if how == "estop" else "rogue_taper"].append(
-                            (got - t_off) * 1e-6)
+                            (got - t_off) * 1e-6
+                        )
                     if how == "rogue":
-                        trip = next(tt for tt, kv in statuses(t / how, "vbench_supervisor")
-                                    if kv.get("tripped"))  # fmt: skip
+                        trip = next(
+                            tt
+                            for tt, kv in statuses(t / how, "vbench_supervisor")
+                            if kv.get("tripped")
+                        )
                         rows["rogue_trip"].append((trip - t_off) * 1e-6)
                     print(f"{how}: {s['outcome']} ({s['outcome_reason']})", flush=True)
             finally:
@@ -144,8 +176,10 @@ def latency(repeat: int) -> None:
     for k, v in rows.items():
         if v:
             a = np.array(v)
-            print(f"{k:<12} n={a.size}: min {a.min():.1f} ms, median {np.median(a):.1f} ms, "
-                  f"max {a.max():.1f} ms (= {a.max() / period_ms:.0f} sample periods)")
+            print(
+                f"{k:<12} n={a.size}: min {a.min():.1f} ms, median {np.median(a):.1f} ms, "
+                f"max {a.max():.1f} ms (= {a.max() / period_ms:.0f} sample periods)"
+            )
     print(f"load average {os.getloadavg()[0]:.1f}")
 
 

@@ -60,10 +60,30 @@ def main() -> None:
         if bag is None:
             bag = Path(tmp) / "b200"
             env = dict(os.environ, ROS_DOMAIN_ID="133", ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-            subprocess.run([str(Path(sys.executable).parent / "vbench"), "run", "--suspension",
-                            "hp_original", "--road", "D", "--speed-kmh", "15", "--highpass-hz",
-                            "0.1", "--duration-s", "200", "--out", tmp, "--name", "b200",
-                            "--json"], check=True, env=env, capture_output=True)  # fmt: skip
+            subprocess.run(
+                [
+                    str(Path(sys.executable).parent / "vbench"),
+                    "run",
+                    "--suspension",
+                    "hp_original",
+                    "--road",
+                    "D",
+                    "--speed-kmh",
+                    "15",
+                    "--highpass-hz",
+                    "0.1",
+                    "--duration-s",
+                    "200",
+                    "--out",
+                    tmp,
+                    "--name",
+                    "b200",
+                    "--json",
+                ],
+                check=True,
+                env=env,
+                capture_output=True,
+            )
         t_fast, n_fast = best(lambda: sum(s.size for s in load(bag).stamps.values()), a.repeat)
         t_ref, n_ref = best(lambda: rosbags_decode(bag), max(1, a.repeat - 1))
     assert n_fast == n_ref, (n_fast, n_ref)

@@ -31,28 +31,61 @@ BIN = Path(sys.executable).parent
 
 
 def once(duration_s: float, out: Path) -> None:
-    env = dict(os.environ, ROS_DOMAIN_ID=str(random.randint(100, 200)),
-               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")  # fmt: skip
-    prof = generate(make_spec(road_class="D", speed_kmh=10, duration_s=duration_s,
-                              highpass_hz=0.1), 1000, 7)  # fmt: skip
+    env = dict(
+        os.environ,
+        ROS_DOMAIN_ID=str(random.randint(100, 200)),
+        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+        PYTHONUNBUFFERED="1",
+    )
+    prof = generate(
+        make_spec(road_class="D", speed_kmh=10, duration_s=duration_s, highpass_hz=0.1), 1000, 7
+    )
     w_nom, _, _ = played(prof, 1.0, 1.0)
-    probe = subprocess.Popen([sys.executable, str(REPO / "tests/ros_probe.py"), "--topic",
-                              "/vbench/actuator/setpoint:joint", "--expect", str(w_nom.size),
-                              "--out", str(out), "--idle-timeout", "3"], env=env)  # fmt: skip
-    node = subprocess.run([str(BIN / "vbench-road-node"), "--ros-args", "--params-file",
-                           str(REPO / "ros_ws/params/road_node.yaml"), "-p",
-                           f"duration_s:={duration_s}", "-p", "seed:=7", "-p", "ramp_in_s:=1.0",
-                           "-p", "ramp_out_s:=1.0"], env=env, capture_output=True,
-                          text=True)  # fmt: skip
+    probe = subprocess.Popen(
+        [
+            sys.executable,
+            str(REPO / "tests/ros_probe.py"),
+            "--topic",
+            "/vbench/actuator/setpoint:joint",
+            "--expect",
+            str(w_nom.size),
+            "--out",
+            str(out),
+            "--idle-timeout",
+            "3",
+        ],
+        env=env,
+    )
+    node = subprocess.run(
+        [
+            str(BIN / "vbench-road-node"),
+            "--ros-args",
+            "--params-file",
+            str(REPO / "ros_ws/params/road_node.yaml"),
+            "-p",
+            f"duration_s:={duration_s}",
+            "-p",
+            "seed:=7",
+            "-p",
+            "ramp_in_s:=1.0",
+            "-p",
+            "ramp_out_s:=1.0",
+        ],
+        env=env,
+        capture_output=True,
+        text=True,
+    )
     probe.wait(timeout=120)
     d = np.load(out)
     got = int(d["t0_received"])
     pos = d["t0_pos"][:, 0]
     exact = got == w_nom.size and np.array_equal(pos, w_nom)
     gaps = int(np.sum(np.diff(d["t0_stamps"]) != 1_000_000))
-    print(f"real time {duration_s:g} s: node exit {node.returncode}; received {got} of "
-          f"{w_nom.size} ({(1 - got / w_nom.size) * 100:.2f} % lost), {gaps} gaps, "
-          f"bit-exact {exact}; load average {os.getloadavg()[0]:.1f}")  # fmt: skip
+    print(
+        f"real time {duration_s:g} s: node exit {node.returncode}; received {got} of "
+        f"{w_nom.size} ({(1 - got / w_nom.size) * 100:.2f} % lost), {gaps} gaps, "
+        f"bit-exact {exact}; load average {os.getloadavg()[0]:.1f}"
+    )
 
 
 def main() -> None:

@@ -35,8 +35,9 @@ N = 3000  # messages: 1000, the pause, 2000
 def _qos() -> QoSProfile:
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10_000,
-                      reliability=ReliabilityPolicy.RELIABLE)  # fmt: skip
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=10_000, reliability=ReliabilityPolicy.RELIABLE
+    )
 
 
 def publish(gap_s: float) -> None:
@@ -85,8 +86,12 @@ def subscribe(executor: str, slow_ms: float) -> None:
     if len(rows) > 1:
         rx = [b - a for (a, _), (b, _) in itertools.pairwise(rows)]
         tk = [b - a for (_, a), (_, b) in itertools.pairwise(rows)]
-        out.update(n=len(rows), received_gap_s=max(rx) * 1e-9, taken_gap_s=max(tk) * 1e-9,
-                   behind_at_end_s=(rows[-1][1] - rows[-1][0]) * 1e-9)  # fmt: skip
+        out.update(
+            n=len(rows),
+            received_gap_s=max(rx) * 1e-9,
+            taken_gap_s=max(tk) * 1e-9,
+            behind_at_end_s=(rows[-1][1] - rows[-1][0]) * 1e-9,
+        )
     print(json.dumps(out), flush=True)
     rclpy.shutdown()
 
@@ -106,8 +111,13 @@ def main() -> None:
     env = bench_env()
     me = [sys.executable, __file__, "--gap-s", str(a.gap_s), "--slow-ms", str(a.slow_ms)]
     for executor in ("events", "single"):
-        sub = subprocess.Popen([*me, "--role", executor], env=env, stdout=subprocess.PIPE,
-                               stderr=subprocess.DEVNULL, text=True)  # fmt: skip
+        sub = subprocess.Popen(
+            [*me, "--role", executor],
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            text=True,
+        )
         pub = subprocess.Popen([*me, "--role", "pub"], env=env, stderr=subprocess.DEVNULL)
         out, _ = sub.communicate(timeout=120)
         pub.kill()
@@ -116,10 +126,12 @@ def main() -> None:
         if "error" in r:
             print(f"{executor} executor, callback with MessageInfo: {r['error']}")
             continue
-        print(f"{executor} executor: publisher silent {a.gap_s:.3f} s; largest gap between "
-              f"reception times {r['received_gap_s']:.3f} s (baseline), between the callback's "
-              f"takes {r['taken_gap_s']:.3f} s: ratio {r['taken_gap_s'] / r['received_gap_s']:.2f}"
-              f"; the callback ended {r['behind_at_end_s']:.3f} s behind")  # fmt: skip
+        print(
+            f"{executor} executor: publisher silent {a.gap_s:.3f} s; largest gap between "
+            f"reception times {r['received_gap_s']:.3f} s (baseline), between the callback's "
+            f"takes {r['taken_gap_s']:.3f} s: ratio {r['taken_gap_s'] / r['received_gap_s']:.2f}"
+            f"; the callback ended {r['behind_at_end_s']:.3f} s behind"
+        )
 
 
 if __name__ == "__main__":

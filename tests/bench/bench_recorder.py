@@ -90,6 +90,7 @@ def receive(design: str, rate: int, seconds: float) -> tuple[int, int, float]:
         ws = _rclpy.WaitSet(1, 0, 0, 0, 0, 0, node.context.handle)
         ex = None
     elif design == "events":
+
         def cb1(data: bytes) -> None:
             got[0] += 1
 
@@ -111,8 +112,12 @@ def receive(design: str, rate: int, seconds: float) -> tuple[int, int, float]:
         ex = SingleThreadedExecutor()
     if ex is not None:
         ex.add_node(node)
-    p = subprocess.Popen([sys.executable, __file__, "--publish", str(rate), "--seconds",
-                          str(seconds)], stdout=subprocess.PIPE, text=True, env=env)  # fmt: skip
+    p = subprocess.Popen(
+        [sys.executable, __file__, "--publish", str(rate), "--seconds", str(seconds)],
+        stdout=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
     cpu0 = time.process_time()
     while p.poll() is None:
         if ex is not None:
@@ -148,14 +153,27 @@ def main() -> None:
         print(got, sent, cpu, flush=True)
         return
     os.environ.setdefault("ROS_DOMAIN_ID", str(random.randint(100, 200)))
-    print(f"{'rate':>6} {'design':<13} {'received':>17} {'CPU us/msg':>10} "
-          f"{'recv vs events':>14} {'CPU vs events':>13}")  # fmt: skip
+    print(
+        f"{'rate':>6} {'design':<13} {'received':>17} {'CPU us/msg':>10} "
+        f"{'recv vs events':>14} {'CPU vs events':>13}"
+    )
     for rate in a.rate:
         base: tuple[float, float] | None = None
         for design in DESIGNS:  # each design in a fresh process: a clean rclpy context
-            out = subprocess.run([sys.executable, __file__, "--design", design, "--rate",
-                                  str(rate), "--seconds", str(a.seconds)],
-                                 capture_output=True, text=True)  # fmt: skip
+            out = subprocess.run(
+                [
+                    sys.executable,
+                    __file__,
+                    "--design",
+                    design,
+                    "--rate",
+                    str(rate),
+                    "--seconds",
+                    str(a.seconds),
+                ],
+                capture_output=True,
+                text=True,
+            )
             try:
                 got, sent, cpu = out.stdout.split()[-3:]
                 got_i, sent_i, cpu_f = int(got), int(sent), float(cpu)
@@ -166,8 +184,10 @@ def main() -> None:
             per = cpu_f / max(got_i, 1) * 1e6
             if base is None:
                 base = (frac, per)
-            print(f"{rate:>6} {design:<13} {got_i:>8} of {sent_i:>6} {per:>10.1f} "
-                  f"{frac / base[0]:>14.3f} {per / base[1]:>13.3f}")  # fmt: skip
+            print(
+                f"{rate:>6} {design:<13} {got_i:>8} of {sent_i:>6} {per:>10.1f} "
+                f"{frac / base[0]:>14.3f} {per / base[1]:>13.3f}"
+            )
 
 
 if __name__ == "__main__":

@@ -32,17 +32,34 @@ VBENCH = str(Path(sys.executable).parent / "vbench")
 
 
 def once(bag: Path, out: Path) -> None:
-    env = dict(os.environ, ROS_DOMAIN_ID=str(random.randint(100, 200)),
-               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")  # fmt: skip
+    env = dict(
+        os.environ,
+        ROS_DOMAIN_ID=str(random.randint(100, 200)),
+        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+        PYTHONUNBUFFERED="1",
+    )
     msgs = _messages(bag)
     names = [t.name for t in STREAMS]
     by_name = {t.name: t.msg_type for t in contract.TOPICS}
-    probe = subprocess.Popen([sys.executable, PROBE,
-                              *[f"--topic={n}:{by_name[n]}:{len(msgs[n])}" for n in names],
-                              "--out", str(out)], env=env, cwd=REPO)  # fmt: skip
-    rp = subprocess.run([VBENCH, "replay", str(bag), "--rate", "1", "--topics", *names,
-                         "--wait-subscribers", "1"], env=env, cwd=REPO, capture_output=True,
-                        text=True, stdin=subprocess.DEVNULL)  # fmt: skip
+    probe = subprocess.Popen(
+        [
+            sys.executable,
+            PROBE,
+            *[f"--topic={n}:{by_name[n]}:{len(msgs[n])}" for n in names],
+            "--out",
+            str(out),
+        ],
+        env=env,
+        cwd=REPO,
+    )
+    rp = subprocess.run(
+        [VBENCH, "replay", str(bag), "--rate", "1", "--topics", *names, "--wait-subscribers", "1"],
+        env=env,
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        stdin=subprocess.DEVNULL,
+    )
     probe.wait(timeout=120)
     if rp.returncode != 0:
         sys.exit(f"replay failed: {rp.stderr.strip().splitlines()[-1:]}")
@@ -61,10 +78,12 @@ def once(bag: Path, out: Path) -> None:
     err = np.concatenate(errors) * 1e-6
     recorded_s = (max(rec_last) - min(rec_first)) * 1e-9
     replayed_s = (max(last) - min(first)) * 1e-9
-    print(f"interval error p50 {np.percentile(err, 50):.3f} ms, p99 {np.percentile(err, 99):.3f}"
-          f" ms, max {err.max():.3f} ms; span {replayed_s:.4f} s vs {recorded_s:.4f} s recorded "
-          f"({(replayed_s / recorded_s - 1) * 100:+.4f} %); lost {lost}; "
-          f"load average {os.getloadavg()[0]:.1f}")  # fmt: skip
+    print(
+        f"interval error p50 {np.percentile(err, 50):.3f} ms, p99 {np.percentile(err, 99):.3f}"
+        f" ms, max {err.max():.3f} ms; span {replayed_s:.4f} s vs {recorded_s:.4f} s recorded "
+        f"({(replayed_s / recorded_s - 1) * 100:+.4f} %); lost {lost}; "
+        f"load average {os.getloadavg()[0]:.1f}"
+    )
 
 
 def main() -> None:

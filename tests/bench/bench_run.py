@@ -32,11 +32,32 @@ ROAD = ["--road", "D", "--speed-kmh", "15", "--highpass-hz", "0.1", "--seed", "1
 
 
 def _run(out: Path, name: str, duration_s: float, *extra: str) -> dict:
-    env = dict(os.environ, ROS_DOMAIN_ID=str(random.randint(100, 200)),
-               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")  # fmt: skip
-    r = subprocess.run([VBENCH, "run", "--suspension", "hp_original", *ROAD, "--duration-s",
-                        str(duration_s), "--out", str(out), "--name", name, "--json", *extra],
-                       capture_output=True, text=True, env=env, cwd=REPO)  # fmt: skip
+    env = dict(
+        os.environ,
+        ROS_DOMAIN_ID=str(random.randint(100, 200)),
+        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+    )
+    r = subprocess.run(
+        [
+            VBENCH,
+            "run",
+            "--suspension",
+            "hp_original",
+            *ROAD,
+            "--duration-s",
+            str(duration_s),
+            "--out",
+            str(out),
+            "--name",
+            name,
+            "--json",
+            *extra,
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=REPO,
+    )
     if not r.stdout.strip().startswith("{"):
         sys.exit(f"run failed: {r.stderr.strip().splitlines()[-1:]}")
     return json.loads(r.stdout)
@@ -51,8 +72,10 @@ def startup(out: Path, repeat: int) -> None:
         bag = out / f"s{i}"
         meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
         with open(bag / f"s{i}_0.mcap", "rb") as fh:
-            first = min(m.log_time for _, _, m in make_reader(fh).iter_messages(
-                topics=["/vbench/actuator/setpoint"]))  # fmt: skip
+            first = min(
+                m.log_time
+                for _, _, m in make_reader(fh).iter_messages(topics=["/vbench/actuator/setpoint"])
+            )
         times.append((first - int(meta["custom_data"]["start_ns"])) * 1e-9)
         print(f"run {i + 1}: startup to the first recorded sample {times[-1]:.2f} s")
     print(f"startup: min {min(times):.2f} s, max {max(times):.2f} s over {repeat} runs")
@@ -60,15 +83,18 @@ def startup(out: Path, repeat: int) -> None:
 
 def _counts(s: dict) -> str:
     pub = s.get("published", {})
-    parts = [f"{t.rsplit('/', 1)[-1]} {v['received']}/{pub.get(t)} gaps {v['gaps']}"
-             for t, v in s["topics"].items()]  # fmt: skip
+    parts = [
+        f"{t.rsplit('/', 1)[-1]} {v['received']}/{pub.get(t)} gaps {v['gaps']}"
+        for t, v in s["topics"].items()
+    ]
     return "; ".join(parts)
 
 
 def _busy_core(seconds: float) -> subprocess.Popen[bytes]:
     """A Python busy loop that holds one core for ``seconds`` (the stress harness's)."""
-    return subprocess.Popen([sys.executable, "-c", "import time\nt=time.time()\n"
-                             f"while time.time()-t<{seconds}: pass"])  # fmt: skip
+    return subprocess.Popen(
+        [sys.executable, "-c", f"import time\nt=time.time()\nwhile time.time()-t<{seconds}: pass"]
+    )
 
 
 def speed(out: Path, duration_s: float, busy: bool) -> None:
@@ -83,8 +109,10 @@ def speed(out: Path, duration_s: float, busy: bool) -> None:
     finally:
         loop.kill()
     print(f"with a busy core: {b['outcome']}, clean {b['clean']}: {_counts(b)}")
-    print(f"speed-up over real time with a busy core: {b['speedup']:.2f}x "
-          f"({b['speedup'] / s['speedup']:.2f} of the idle run's)")  # fmt: skip
+    print(
+        f"speed-up over real time with a busy core: {b['speedup']:.2f}x "
+        f"({b['speedup'] / s['speedup']:.2f} of the idle run's)"
+    )
 
 
 def stress(out: Path, repeat: int, duration_s: float) -> None:
@@ -94,8 +122,10 @@ def stress(out: Path, repeat: int, duration_s: float) -> None:
             s = _run(out, f"rt{i}", duration_s, "--realtime")
         finally:
             busy.kill()
-        print(f"real time {duration_s:g} s with a busy core, run {i + 1}: {s['outcome']}, "
-              f"clean {s['clean']}: {_counts(s)}")  # fmt: skip
+        print(
+            f"real time {duration_s:g} s with a busy core, run {i + 1}: {s['outcome']}, "
+            f"clean {s['clean']}: {_counts(s)}"
+        )
 
 
 def main() -> None:

@@ -46,8 +46,12 @@ RAMP_SAMPLES = 2000  # the road's ramp-in and ramp-out (2 s each at 1 kHz)
 def _streams() -> list:
     from vbench_core import contract
 
-    return [contract.ACTUATOR_SETPOINT, contract.ACTUATOR_FEEDBACK, contract.ACCELEROMETER,
-            contract.DISPLACEMENT]  # fmt: skip
+    return [
+        contract.ACTUATOR_SETPOINT,
+        contract.ACTUATOR_FEEDBACK,
+        contract.ACCELEROMETER,
+        contract.DISPLACEMENT,
+    ]
 
 
 def probe(out: Path, kill_pid: int, kill_at: int, idle_s: float) -> None:
@@ -63,9 +67,12 @@ def probe(out: Path, kill_pid: int, kill_at: int, idle_s: float) -> None:
     rclpy.init()
     node = rclpy.create_node("vbench_bench_sigkill_probe")
     topics = _streams()
-    subs = [node.create_subscription(rostypes.msg_class(t), t.name, lambda _: None,
-                                     rostypes.qos_profile(t.qos), raw=True)
-            for t in topics]  # fmt: skip
+    subs = [
+        node.create_subscription(
+            rostypes.msg_class(t), t.name, lambda _: None, rostypes.qos_profile(t.qos), raw=True
+        )
+        for t in topics
+    ]
     ws = _rclpy.WaitSet(len(subs), 0, 0, 0, 0, 0, node.context.handle)
     got: list[list[tuple[int, int]]] = [[] for _ in topics]
     kill_ns = 0
@@ -100,8 +107,9 @@ def _child(parent: subprocess.Popen, name: str, timeout_s: float = 60.0) -> int:
     """The pid of ``parent``'s child whose command line holds ``name``."""
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline and parent.poll() is None:
-        r = subprocess.run(["pgrep", "-P", str(parent.pid), "-f", name], capture_output=True,
-                           text=True)  # fmt: skip
+        r = subprocess.run(
+            ["pgrep", "-P", str(parent.pid), "-f", name], capture_output=True, text=True
+        )
         if r.stdout.strip():
             return int(r.stdout.split()[0])
         time.sleep(0.05)
@@ -177,8 +185,11 @@ def one_kill(
 ) -> tuple[dict[str, float], float]:
     """One run, its recorder SIGKILLed at a random setpoint: (loss per stream in s, the
     recorder's chunk period in s)."""
-    env = dict(os.environ, ROS_DOMAIN_ID=str(rng.randint(100, 200)),
-               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")  # fmt: skip
+    env = dict(
+        os.environ,
+        ROS_DOMAIN_ID=str(rng.randint(100, 200)),
+        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+    )
     name = f"kill{k}"
     total = int(duration_s * 1000) + 2 * RAMP_SAMPLES
     kill_at = rng.randint(RAMP_SAMPLES, total - RAMP_SAMPLES)
@@ -186,26 +197,57 @@ def one_kill(
     started: list[subprocess.Popen] = []
     try:
         if busy:
-            started.append(subprocess.Popen([sys.executable, "-c", "while True: pass"],
-                                            start_new_session=True))  # fmt: skip
-        run = subprocess.Popen([VBENCH, "run", "--realtime", "--suspension", "hp_original",
-                                *ROAD, "--duration-s", str(duration_s), "--out", str(out),
-                                "--name", name, "--json"], env=env, cwd=REPO,
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               start_new_session=True)  # fmt: skip
+            started.append(
+                subprocess.Popen([sys.executable, "-c", "while True: pass"], start_new_session=True)
+            )
+        run = subprocess.Popen(
+            [
+                VBENCH,
+                "run",
+                "--realtime",
+                "--suspension",
+                "hp_original",
+                *ROAD,
+                "--duration-s",
+                str(duration_s),
+                "--out",
+                str(out),
+                "--name",
+                name,
+                "--json",
+            ],
+            env=env,
+            cwd=REPO,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            start_new_session=True,
+        )
         started.append(run)
         recorder = _child(run, "vbench-recorder")
-        pr = subprocess.Popen([sys.executable, __file__, "--probe", str(npz), "--kill-pid",
-                               str(recorder), "--kill-at", str(kill_at)], env=env,
-                              start_new_session=True)  # fmt: skip
+        pr = subprocess.Popen(
+            [
+                sys.executable,
+                __file__,
+                "--probe",
+                str(npz),
+                "--kill-pid",
+                str(recorder),
+                "--kill-at",
+                str(kill_at),
+            ],
+            env=env,
+            start_new_session=True,
+        )
         started.append(pr)
         run.communicate(timeout=duration_s + 120)
         pr.wait(timeout=180)
     finally:
         for p in reversed(started):
             _end(p)
-    rec = subprocess.run([VBENCH, "bag", "recover", str(out / name), "--json"],
-                         capture_output=True, text=True)  # fmt: skip
+    rec = subprocess.run(
+        [VBENCH, "bag", "recover", str(out / name), "--json"], capture_output=True, text=True
+    )
     if rec.returncode != 0:
         raise RuntimeError(f"recover failed: {rec.stderr.strip()[-300:]}")
     period = _chunk_period(Path(json.loads(rec.stdout)["damaged_copy"]))
@@ -239,23 +281,35 @@ def main() -> None:
 
     rng = random.Random(a.seed)
     short = {t.name: t.name.rsplit("/", 1)[-1] for t in _streams()}
-    print(f"{'kill':>4} " + " ".join(f"{s:>12}" for s in short.values())
-          + f" {'loss s':>8} {'chunk s':>8}")  # fmt: skip
+    print(
+        f"{'kill':>4} "
+        + " ".join(f"{s:>12}" for s in short.values())
+        + f" {'loss s':>8} {'chunk s':>8}"
+    )
     losses, periods = [], []
     with tempfile.TemporaryDirectory(prefix="vbench-sigkill-") as tmp:
         for k in range(a.kills):
             loss, period = one_kill(Path(tmp), k, a.duration_s, rng, a.busy)
             losses.append(max(loss.values()))
             periods.append(period)
-            print(f"{k + 1:>4} " + " ".join(f"{loss[t]:>12.3f}" for t in short)
-                  + f" {losses[-1]:>8.3f} {period:>8.3f}", flush=True)  # fmt: skip
+            print(
+                f"{k + 1:>4} "
+                + " ".join(f"{loss[t]:>12.3f}" for t in short)
+                + f" {losses[-1]:>8.3f} {period:>8.3f}",
+                flush=True,
+            )
     worst = max(losses)
     print("losses (s): " + " ".join(f"{x:.3f}" for x in losses))
-    print(f"max loss {worst:.3f} s = {worst / FLUSH_S:.2f} x FLUSH_S ({FLUSH_S:g} s) = "
-          f"{worst / max(periods):.2f} x the largest chunk period measured "
-          f"({max(periods):.3f} s)")  # fmt: skip
-    print(json.dumps({"losses_s": losses, "max_s": worst, "flush_s": FLUSH_S,
-                      "chunk_period_s": periods}))  # fmt: skip
+    print(
+        f"max loss {worst:.3f} s = {worst / FLUSH_S:.2f} x FLUSH_S ({FLUSH_S:g} s) = "
+        f"{worst / max(periods):.2f} x the largest chunk period measured "
+        f"({max(periods):.3f} s)"
+    )
+    print(
+        json.dumps(
+            {"losses_s": losses, "max_s": worst, "flush_s": FLUSH_S, "chunk_period_s": periods}
+        )
+    )
 
 
 if __name__ == "__main__":

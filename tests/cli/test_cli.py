@@ -20,21 +20,26 @@ run = vbench_inprocess  # main() in this process: the console script is run once
 
 def test_road_check_json_has_the_documented_keys() -> None:
     r = subprocess.run(
-        [vbench_exe(), "road",
-        "check",
-        "--class",
-        "D",
-        "--speed-kmh",
-        "10",
-        "--duration-s",
-        "200",
-        "--seed",
-        "1",
-        "--highpass-hz",
-        "0.1",
-        "--json"],
-        capture_output=True, text=True, timeout=120,
-    )  # fmt: skip
+        [
+            vbench_exe(),
+            "road",
+            "check",
+            "--class",
+            "D",
+            "--speed-kmh",
+            "10",
+            "--duration-s",
+            "200",
+            "--seed",
+            "1",
+            "--highpass-hz",
+            "0.1",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     for key in (
@@ -258,8 +263,13 @@ def test_version_is_what_the_bags_record() -> None:
     """``vbench --version`` is the checkout's ``git describe`` (what a run writes as
     ``software`` in its metadata), asked of git here independently."""
     repo = Path(__file__).resolve().parents[2]
-    want = subprocess.run(["git", "describe", "--always", "--dirty", "--tags"], cwd=repo,
-                          capture_output=True, text=True, check=True).stdout.strip()  # fmt: skip
+    want = subprocess.run(
+        ["git", "describe", "--always", "--dirty", "--tags"],
+        cwd=repo,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.strip()
     r = vbench_inprocess("--version")
     assert r.returncode == 0 and r.stdout == f"vbench {want}\n" and want
 
@@ -267,8 +277,9 @@ def test_version_is_what_the_bags_record() -> None:
 def test_every_subcommand_is_in_the_command_page() -> None:
     """docs/cli.md lists every leaf subcommand of the parser."""
     page = (Path(__file__).resolve().parents[2] / "docs" / "cli.md").read_text()
-    leaves = [p for p in SUBCOMMANDS if p and not any(q[: len(p)] == p and q != p
-                                                      for q in SUBCOMMANDS)]  # fmt: skip
+    leaves = [
+        p for p in SUBCOMMANDS if p and not any(q[: len(p)] == p and q != p for q in SUBCOMMANDS)
+    ]
     assert len(leaves) >= 15
     assert [p for p in leaves if f"| `vbench {' '.join(p)}` |" not in page] == []
 
@@ -276,12 +287,20 @@ def test_every_subcommand_is_in_the_command_page() -> None:
 def test_road_check_warns_of_a_record_shorter_than_the_longest_wavelength() -> None:
     """11.1 m of road (4 s at 10 km/h) cannot hold the ISO band's 90.9 m wavelength: the
     in-band sigma falls short (14.96 mm of 30.45) and road check says why; 200 s does not."""
-    short = json.loads(vbench_inprocess("road", "check", "--class", "D", "--speed-kmh", "10",
-                                        "--duration-s", "4", "--json").stdout)  # fmt: skip
+    short = json.loads(
+        vbench_inprocess(
+            "road", "check", "--class", "D", "--speed-kmh", "10", "--duration-s", "4", "--json"
+        ).stdout
+    )
     assert short["sigma_band_m"] < 0.6 * short["sigma_iso_m"]
-    assert any("shorter than the band's longest wavelength (1/n_lo = 90.9 m)" in w
-               for w in short["warnings"])  # fmt: skip
-    full = json.loads(vbench_inprocess("road", "check", "--class", "D", "--speed-kmh", "10",
-                                       "--duration-s", "200", "--json").stdout)  # fmt: skip
+    assert any(
+        "shorter than the band's longest wavelength (1/n_lo = 90.9 m)" in w
+        for w in short["warnings"]
+    )
+    full = json.loads(
+        vbench_inprocess(
+            "road", "check", "--class", "D", "--speed-kmh", "10", "--duration-s", "200", "--json"
+        ).stdout
+    )
     assert full["sigma_band_m"] == pytest.approx(full["sigma_iso_m"], rel=1e-9)
     assert not any("longest wavelength" in w for w in full["warnings"])

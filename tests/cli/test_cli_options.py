@@ -62,8 +62,9 @@ def test_gd_n0_twice_the_class_scales_the_road_by_sqrt_2(tmp_path: Path) -> None
     ok(run("road", "generate", "--gd-n0", str(2 * GD_C), *ROAD, "--out", str(b)))
     ca, cb = csv(a), csv(b)
     np.testing.assert_allclose(cb["w_m"], math.sqrt(2) * ca["w_m"], rtol=1e-7, atol=1e-14)
-    np.testing.assert_allclose(cb["w_dot_mps"], math.sqrt(2) * ca["w_dot_mps"], rtol=1e-7,
-                               atol=1e-14)  # fmt: skip
+    np.testing.assert_allclose(
+        cb["w_dot_mps"], math.sqrt(2) * ca["w_dot_mps"], rtol=1e-7, atol=1e-14
+    )
     # the spectral record's plain variance is the ISO integral (module docstring of road.py)
     var = band_variance(2 * GD_C, 2.0, 0.011, 2.83)
     assert np.var(cb["w_m"]) == pytest.approx(var, rel=1e-6)
@@ -71,13 +72,29 @@ def test_gd_n0_twice_the_class_scales_the_road_by_sqrt_2(tmp_path: Path) -> None
 
 def test_waviness_sets_the_exponent_of_the_road(tmp_path: Path) -> None:
     """w = 2.5: sigma by the ISO integral; the fit finds 2.5 back (test_road_spectral's 0.1)."""
-    r = run("road", "check", "--gd-n0", "300e-6", "--waviness", "2.5", "--speed-kmh", "20",
-            "--duration-s", "200", "--seed", "4", "--highpass-hz", "0.1", "--json")  # fmt: skip
+    r = run(
+        "road",
+        "check",
+        "--gd-n0",
+        "300e-6",
+        "--waviness",
+        "2.5",
+        "--speed-kmh",
+        "20",
+        "--duration-s",
+        "200",
+        "--seed",
+        "4",
+        "--highpass-hz",
+        "0.1",
+        "--json",
+    )
     d = json.loads(r.stdout)
     # 300e-6 x 0.1^2.5 x (0.011^-1.5 - 2.83^-1.5) / 1.5 = 5.4807e-4 m^2: sigma 23.411 mm
     assert d["sigma_iso_m"] == pytest.approx(0.023411, abs=5e-7)
-    assert d["sigma_iso_m"] == pytest.approx(math.sqrt(band_variance(300e-6, 2.5, 0.011, 2.83)),
-                                             rel=1e-12)  # fmt: skip
+    assert d["sigma_iso_m"] == pytest.approx(
+        math.sqrt(band_variance(300e-6, 2.5, 0.011, 2.83)), rel=1e-12
+    )
     assert d["sigma_band_m"] == pytest.approx(d["sigma_iso_m"], rel=1e-9)
     assert d["fitted_w"] == pytest.approx(2.5, abs=0.1)
     assert d["fitted_gd_n0_m3"] == pytest.approx(300e-6, rel=0.1)
@@ -88,8 +105,9 @@ def test_band_limits_set_the_band_of_the_reported_sigma() -> None:
     args = ["road", "check", "--class", "C", *ROAD, "--json"]
     full = json.loads(run(*args).stdout)
     part = json.loads(run(*args, "--band-lo", "0.05", "--band-hi", "1.0").stdout)
-    assert full["sigma_iso_m"] == pytest.approx(math.sqrt(256e-8 * (1 / 0.011 - 1 / 2.83)),
-                                                rel=1e-12)  # fmt: skip
+    assert full["sigma_iso_m"] == pytest.approx(
+        math.sqrt(256e-8 * (1 / 0.011 - 1 / 2.83)), rel=1e-12
+    )
     assert part["sigma_iso_m"] == pytest.approx(math.sqrt(4.864e-5), rel=1e-12)  # 6.974 mm
     assert part["sigma_band_m"] == pytest.approx(part["sigma_iso_m"], rel=1e-9)
     assert part["sigma_band_m"] < 0.5 * full["sigma_band_m"]
@@ -101,8 +119,19 @@ def test_method_filtered_is_another_road_of_the_same_class(tmp_path: Path) -> No
     args = ["--class", "C", "--speed-kmh", "40", "--duration-s", "200", "--seed", "2"]
     a, b = tmp_path / "s.csv", tmp_path / "f.csv"
     ok(run("road", "generate", *args, "--highpass-hz", "0.1", "--out", str(a)))
-    ok(run("road", "generate", *args, "--highpass-hz", "0.1", "--method", "filtered",
-           "--out", str(b)))  # fmt: skip
+    ok(
+        run(
+            "road",
+            "generate",
+            *args,
+            "--highpass-hz",
+            "0.1",
+            "--method",
+            "filtered",
+            "--out",
+            str(b),
+        )
+    )
     ws, wf = csv(a)["w_m"], csv(b)["w_m"]
     assert ws.size == wf.size == 200_000
     assert abs(np.corrcoef(ws, wf)[0, 1]) < 0.2  # another realisation, not a rescaled one
@@ -117,8 +146,22 @@ def test_ramp_options_set_the_ramps_written(tmp_path: Path) -> None:
     """--with-ramps --ramp-in-s 1.5 --ramp-out-s 0.5 at 1 kHz: 1500 + 20 000 + 500 rows."""
     plain, ramped = tmp_path / "p.csv", tmp_path / "r.csv"
     ok(run("road", "generate", "--class", "C", *ROAD, "--out", str(plain)))
-    ok(run("road", "generate", "--class", "C", *ROAD, "--with-ramps", "--ramp-in-s", "1.5",
-           "--ramp-out-s", "0.5", "--out", str(ramped)))  # fmt: skip
+    ok(
+        run(
+            "road",
+            "generate",
+            "--class",
+            "C",
+            *ROAD,
+            "--with-ramps",
+            "--ramp-in-s",
+            "1.5",
+            "--ramp-out-s",
+            "0.5",
+            "--out",
+            str(ramped),
+        )
+    )
     p, r = csv(plain)["w_m"], csv(ramped)["w_m"]
     assert r.size == 1500 + 20_000 + 500
     np.testing.assert_array_equal(r[1500:21_500], p)
@@ -129,8 +172,18 @@ def test_ramp_options_set_the_ramps_written(tmp_path: Path) -> None:
 def test_generate_force_overwrites(tmp_path: Path) -> None:
     out, fresh = tmp_path / "road.csv", tmp_path / "fresh.csv"
     ok(run("road", "generate", "--class", "C", *ROAD, "--out", str(out)))
-    args = ["road", "generate", "--class", "C", "--speed-kmh", "10", "--duration-s", "20",
-            "--seed", "5"]  # fmt: skip
+    args = [
+        "road",
+        "generate",
+        "--class",
+        "C",
+        "--speed-kmh",
+        "10",
+        "--duration-s",
+        "20",
+        "--seed",
+        "5",
+    ]
     one_line_exit_2(run(*args, "--out", str(out)), "refusing to overwrite")
     ok(run(*args, "--out", str(out), "--force"))
     ok(run(*args, "--out", str(fresh)))
@@ -159,15 +212,28 @@ def test_bad_road_options_are_one_line_exit_2(
     tmp_path: Path, cmd: str, extra: list[str], needle: str
 ) -> None:
     out = ["--out", str(tmp_path / "x.csv")] if cmd == "generate" else []
-    one_line_exit_2(run("road", cmd, "--speed-kmh", "10", "--duration-s", "20", *extra, *out),
-                    needle)  # fmt: skip
+    one_line_exit_2(
+        run("road", cmd, "--speed-kmh", "10", "--duration-s", "20", *extra, *out), needle
+    )
     assert not (tmp_path / "x.csv").exists()
 
 
 # --- simulate -----------------------------------------------------------------------------
 
-SIM = ["simulate", "--suspension", "linear", "--speed-kmh", "10", "--duration-s", "12",
-       "--fs", "500", "--seed", "2", "--json"]  # fmt: skip
+SIM = [
+    "simulate",
+    "--suspension",
+    "linear",
+    "--speed-kmh",
+    "10",
+    "--duration-s",
+    "12",
+    "--fs",
+    "500",
+    "--seed",
+    "2",
+    "--json",
+]
 
 
 @pytest.fixture(scope="module")
@@ -196,8 +262,21 @@ def test_simulate_waviness_and_band_reach_the_played_road(tmp_path: Path) -> Non
     its variance is the integral) holds 256e-6 x 0.1^2.5 x (0.05^-1.5 - 1) / 1.5 = 4.7732e-5 m^2.
     """
     out = tmp_path / "w.csv"
-    ok(run(*SIM, "--gd-n0", str(GD_C), "--waviness", "2.5", "--band-lo", "0.05",
-           "--band-hi", "1.0", "--out", str(out)))  # fmt: skip
+    ok(
+        run(
+            *SIM,
+            "--gd-n0",
+            str(GD_C),
+            "--waviness",
+            "2.5",
+            "--band-lo",
+            "0.05",
+            "--band-hi",
+            "1.0",
+            "--out",
+            str(out),
+        )
+    )
     w = csv(out)["w_m"][1000:7000]  # the 2 s ramp-in at 500 Hz, then 12 s of road
     assert np.var(w) == pytest.approx(4.7732e-5, rel=1e-4)
     assert np.var(w) == pytest.approx(band_variance(GD_C, 2.5, 0.05, 1.0), rel=1e-6)
@@ -209,8 +288,26 @@ def test_simulate_method_plays_the_filtered_road(tmp_path: Path, sim_base: tuple
     r = run(*SIM, "--class", "C", "--method", "filtered", "--out", str(out))
     ok(r)
     assert json.loads(r.stdout)["method"] == "filtered"
-    ok(run("road", "generate", "--class", "C", "--speed-kmh", "10", "--duration-s", "12",
-           "--fs", "500", "--seed", "2", "--method", "filtered", "--out", str(road)))  # fmt: skip
+    ok(
+        run(
+            "road",
+            "generate",
+            "--class",
+            "C",
+            "--speed-kmh",
+            "10",
+            "--duration-s",
+            "12",
+            "--fs",
+            "500",
+            "--seed",
+            "2",
+            "--method",
+            "filtered",
+            "--out",
+            str(road),
+        )
+    )
     played = csv(out)["w_m"][1000:7000]
     np.testing.assert_allclose(played, csv(road)["w_m"], rtol=1e-7, atol=1e-13)
     assert not np.allclose(played, sim_base[1]["w_m"][1000:7000])
@@ -220,8 +317,19 @@ def test_simulate_ramps_and_settle_set_the_record_and_the_window(tmp_path: Path)
     """Ramps 1.5 s / 0.5 s, settle 2 s, 12 s at 500 Hz: 750 + 6000 + 250 rows; the window is
     samples 750 + 1000 to 750 + 6000, i.e. 3.5-13.5 s, 5000 samples (not 7-14 s by default)."""
     out = tmp_path / "r.csv"
-    r = run(*SIM, "--class", "C", "--ramp-in-s", "1.5", "--ramp-out-s", "0.5", "--settle-s", "2",
-            "--out", str(out))  # fmt: skip
+    r = run(
+        *SIM,
+        "--class",
+        "C",
+        "--ramp-in-s",
+        "1.5",
+        "--ramp-out-s",
+        "0.5",
+        "--settle-s",
+        "2",
+        "--out",
+        str(out),
+    )
     ok(r)
     d = json.loads(r.stdout)
     assert d["window_s"] == [3.5, 13.5]
@@ -236,8 +344,7 @@ def test_simulate_ramps_and_settle_set_the_record_and_the_window(tmp_path: Path)
 def test_simulate_default_window_is_5_s_after_a_2_s_ramp(sim_base: tuple[dict, dict]) -> None:
     base, c = sim_base
     assert base["window_s"] == [7.0, 14.0] and c["t_s"].size == 1000 + 6000 + 1000
-    assert base["rms_deflection_m"] == pytest.approx(np.std(c["deflection_m"][3500:7000]),
-                                                     rel=1e-6)  # fmt: skip
+    assert base["rms_deflection_m"] == pytest.approx(np.std(c["deflection_m"][3500:7000]), rel=1e-6)
 
 
 def test_simulate_sensors_and_actuator_config_files(tmp_path: Path, sim_base: tuple) -> None:
@@ -246,15 +353,28 @@ def test_simulate_sensors_and_actuator_config_files(tmp_path: Path, sim_base: tu
     ``mode: ideal``: the platen is the setpoint exactly (the servo lags it)."""
     shipped = REPO / "sim_nodes" / "vbench_physics" / "config"
     sensors = tmp_path / "sensors.yaml"
-    sensors.write_text((shipped / "sensors.yaml").read_text()
-                       .replace("wire_offset_m: 0.125", "wire_offset_m: 0.100")
-                       .replace("wire_noise_m: 2.0e-5", "wire_noise_m: 0.0"))  # fmt: skip
+    sensors.write_text(
+        (shipped / "sensors.yaml")
+        .read_text()
+        .replace("wire_offset_m: 0.125", "wire_offset_m: 0.100")
+        .replace("wire_noise_m: 2.0e-5", "wire_noise_m: 0.0")
+    )
     actuator = tmp_path / "actuator.yaml"
-    actuator.write_text((shipped / "actuator.yaml").read_text()
-                        .replace("mode: servo", "mode: ideal"))  # fmt: skip
+    actuator.write_text(
+        (shipped / "actuator.yaml").read_text().replace("mode: servo", "mode: ideal")
+    )
     out = tmp_path / "s.csv"
-    r = run(*SIM, "--class", "C", "--sensors", str(sensors), "--actuator-config", str(actuator),
-            "--out", str(out))  # fmt: skip
+    r = run(
+        *SIM,
+        "--class",
+        "C",
+        "--sensors",
+        str(sensors),
+        "--actuator-config",
+        str(actuator),
+        "--out",
+        str(out),
+    )
     ok(r)
     assert json.loads(r.stdout)["actuator"] == "ideal"
     c, base = csv(out), sim_base[1]
@@ -288,20 +408,20 @@ def test_bad_simulate_options_are_one_line_exit_2(extra: list[str], needle: str)
 def test_bad_values_inside_sensors_and_actuator_files_name_the_key(tmp_path: Path) -> None:
     shipped = REPO / "sim_nodes" / "vbench_physics" / "config"
     sensors = tmp_path / "sensors.yaml"
-    sensors.write_text((shipped / "sensors.yaml").read_text()
-                       .replace("wire_noise_m: 2.0e-5", "wire_noise_m: 5.0"))  # fmt: skip
+    sensors.write_text(
+        (shipped / "sensors.yaml").read_text().replace("wire_noise_m: 2.0e-5", "wire_noise_m: 5.0")
+    )
     one_line_exit_2(run(*SIM, "--class", "C", "--sensors", str(sensors)), "wire_noise_m")
     actuator = tmp_path / "actuator.yaml"
-    actuator.write_text((shipped / "actuator.yaml").read_text()
-                        .replace("bandwidth_hz: 40.0", "bandwidth_hz: -3"))  # fmt: skip
-    one_line_exit_2(run(*SIM, "--class", "C", "--actuator-config", str(actuator)),
-                    "bandwidth_hz")  # fmt: skip
+    actuator.write_text(
+        (shipped / "actuator.yaml").read_text().replace("bandwidth_hz: 40.0", "bandwidth_hz: -3")
+    )
+    one_line_exit_2(run(*SIM, "--class", "C", "--actuator-config", str(actuator)), "bandwidth_hz")
 
 
 # --- compare --baseline -------------------------------------------------------------------
 
-REFERENCE = [REPO / "bags" / "reference" / s for s in ("air_spring", "hp_original",
-                                                       "hp_optimised")]  # fmt: skip
+REFERENCE = [REPO / "bags" / "reference" / s for s in ("air_spring", "hp_original", "hp_optimised")]
 
 
 def test_compare_baseline_sets_what_the_changes_are_taken_against() -> None:
@@ -328,8 +448,10 @@ def test_compare_baseline_sets_what_the_changes_are_taken_against() -> None:
             assert got == pytest.approx(want, rel=1e-12, nan_ok=True), (s, k)
     assert air["change_pct_vs_baseline"]["air_spring"]["rms_accel"] == 0.0
     assert air["change_pct_vs_baseline"]["hp_original"]["rms_accel"] != pytest.approx(0.0)
-    one_line_exit_2(run("compare", *map(str, REFERENCE), "--baseline", "linear"),
-                    "baseline 'linear' is not among the runs")  # fmt: skip
+    one_line_exit_2(
+        run("compare", *map(str, REFERENCE), "--baseline", "linear"),
+        "baseline 'linear' is not among the runs",
+    )
 
 
 # --- optimise suspension ------------------------------------------------------------------
@@ -342,11 +464,24 @@ def designs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     root = tmp_path_factory.mktemp("opt")
     cfg = root / "problem.yaml"
     cfg.write_text("road:\n  duration_s: 8.0\n  seeds: [3]\n")
-    base = ["optimise", "suspension", "--config", str(cfg), "--pop", "8", "--generations", "1",
-            "--seed", "3"]  # fmt: skip
+    base = [
+        "optimise",
+        "suspension",
+        "--config",
+        str(cfg),
+        "--pop",
+        "8",
+        "--generations",
+        "1",
+        "--seed",
+        "3",
+    ]
     classic = ["--algorithm", "nsga2", "--survival", "crowding", "--k", "2"]
-    runs = {"default": [], "comfort": [*classic, "--priority", "comfort"],
-            "balanced": [*classic, "--priority", "balanced"]}  # fmt: skip
+    runs = {
+        "default": [],
+        "comfort": [*classic, "--priority", "comfort"],
+        "balanced": [*classic, "--priority", "balanced"],
+    }
     out = {}
     for name, extra in runs.items():
         r = run(*base, *extra, "--out", str(root / name))
@@ -400,9 +535,22 @@ def test_priority_picks_the_cluster_its_rule_names(designs: dict) -> None:
 
 def test_resume_checks_the_survival_asked_for(designs: dict, tmp_path: Path) -> None:
     cfg = designs["default"].parent / "problem.yaml"
-    r = run("optimise", "suspension", "--config", str(cfg), "--pop", "8", "--generations", "2",
-            "--resume", str(designs["default"] / "resume.npz"), "--survival", "crowding",
-            "--out", str(tmp_path / "o"))  # fmt: skip
+    r = run(
+        "optimise",
+        "suspension",
+        "--config",
+        str(cfg),
+        "--pop",
+        "8",
+        "--generations",
+        "2",
+        "--resume",
+        str(designs["default"] / "resume.npz"),
+        "--survival",
+        "crowding",
+        "--out",
+        str(tmp_path / "o"),
+    )
     one_line_exit_2(r, "it is a run with survival 'pruning', not 'crowding'")
     assert not (tmp_path / "o").exists()
 
@@ -445,14 +593,15 @@ def test_view_name_by_names_the_entities_and_force_overwrites(tmp_path: Path) ->
     r = run("view", *bags, "--save", str(out), "--decimate", "50", "--name-by", "seed")
     one_line_exit_2(r, "exists; refusing to overwrite it (use --force)")
     assert out.read_bytes() == before
-    r = run("view", *bags, "--save", str(out), "--decimate", "50", "--name-by", "seed",
-            "--force")  # fmt: skip
+    r = run("view", *bags, "--save", str(out), "--decimate", "50", "--name-by", "seed", "--force")
     ok(r)
     assert r.stdout.strip().endswith("2 run(s): 1, 1_2")
     rows, _, _, _ = read_rrd(out)
     assert {p.split("/")[2] for p in rows if p.startswith("/runs/")} == {"1", "1_2"}
-    one_line_exit_2(run("view", *bags, "--save", str(tmp_path / "x.rrd"), "--name-by", "date"),
-                    "invalid choice: 'date'")  # fmt: skip
+    one_line_exit_2(
+        run("view", *bags, "--save", str(tmp_path / "x.rrd"), "--name-by", "date"),
+        "invalid choice: 'date'",
+    )
 
 
 # --- drive make, drive iterate ------------------------------------------------------------
@@ -480,19 +629,52 @@ def test_sweep_amplitude_options_set_displacement_or_acceleration(tmp_path: Path
     amp = [2 / (2 * np.pi * 0.5 * 20 ** (t / 20)) ** 2 for t in (t0, t1)]
     peak = np.max(np.abs(wa[int(t0 * fs) : int(t1 * fs)]))
     assert amp[1] * 0.999 < peak < amp[0] * 1.001
-    one_line_exit_2(run("drive", "make", "sweep", *common, "--displacement-m", "0.005",
-                        "--accel-mps2", "2", "--out", str(tmp_path / "x.csv")),
-                    "not allowed with argument")  # fmt: skip
-    one_line_exit_2(run("drive", "make", "sweep", *common, "--accel-mps2", "-1", "--out",
-                        str(tmp_path / "x.csv")), "must be a finite number > 0")  # fmt: skip
+    one_line_exit_2(
+        run(
+            "drive",
+            "make",
+            "sweep",
+            *common,
+            "--displacement-m",
+            "0.005",
+            "--accel-mps2",
+            "2",
+            "--out",
+            str(tmp_path / "x.csv"),
+        ),
+        "not allowed with argument",
+    )
+    one_line_exit_2(
+        run(
+            "drive",
+            "make",
+            "sweep",
+            *common,
+            "--accel-mps2",
+            "-1",
+            "--out",
+            str(tmp_path / "x.csv"),
+        ),
+        "must be a finite number > 0",
+    )
 
 
 def test_noise_kind_sets_the_spectrum(tmp_path: Path) -> None:
     """1-16 Hz, 60 s, RMS 2 mm. multisine (flat PSD): the 8-16 Hz octave holds 8 x the power
     of 1-2 Hz (8 Hz of band against 1); pink (1/f): every octave the same power (one seed's
     scatter: about 14 % per octave of 60 random lines)."""
-    common = ["--band-lo-hz", "1", "--band-hi-hz", "16", "--rms-m", "0.002", "--duration-s",
-              "60", "--seed", "4"]  # fmt: skip
+    common = [
+        "--band-lo-hz",
+        "1",
+        "--band-hi-hz",
+        "16",
+        "--rms-m",
+        "0.002",
+        "--duration-s",
+        "60",
+        "--seed",
+        "4",
+    ]
     ratio = {}
     for kind in ("multisine", "pink"):
         out = tmp_path / f"{kind}.csv"
@@ -504,8 +686,10 @@ def test_noise_kind_sets_the_spectrum(tmp_path: Path) -> None:
         ratio[kind] = p[(f >= 8) & (f < 16)].sum() / p[(f >= 1) & (f < 2)].sum()
     assert ratio["multisine"] == pytest.approx(8.0, rel=0.02)
     assert 0.5 < ratio["pink"] < 2.0
-    one_line_exit_2(run("drive", "make", "noise", "--kind", "white", *common, "--out",
-                        str(tmp_path / "x.csv")), "invalid choice: 'white'")  # fmt: skip
+    one_line_exit_2(
+        run("drive", "make", "noise", "--kind", "white", *common, "--out", str(tmp_path / "x.csv")),
+        "invalid choice: 'white'",
+    )
 
 
 H0 = 2.0
@@ -516,8 +700,9 @@ def flat_frf(path: Path, fs: int) -> Path:
     from analysis.frf import Frf, save_frf
 
     f = np.linspace(0.0, fs / 2, 501)
-    return save_frf(Frf("deflection", f, np.full(f.size, H0 + 0j), np.ones(f.size), fs, 8,
-                        10.0), path)  # fmt: skip
+    return save_frf(
+        Frf("deflection", f, np.full(f.size, H0 + 0j), np.ones(f.size), fs, 8, 10.0), path
+    )
 
 
 def deflection_target(path: Path, fs: int, amp_m: float) -> np.ndarray:
@@ -540,10 +725,30 @@ def iterations(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     deflection_target(root / "target.csv", fs, 0.005)
     out = {}
     for name, gain in (("g04", "0.4"), ("g02", "0.2")):
-        r = run("drive", "iterate", "--target", str(root / "target.csv"), "--frf", str(frf),
-                "--suspension", "hp_original", "--offline", "--fs", str(fs), "--iterations",
-                "2", "--first-gain", "0.5", "--reg", "0.25", "--gain", gain, "--json",
-                "--out", str(root / name))  # fmt: skip
+        r = run(
+            "drive",
+            "iterate",
+            "--target",
+            str(root / "target.csv"),
+            "--frf",
+            str(frf),
+            "--suspension",
+            "hp_original",
+            "--offline",
+            "--fs",
+            str(fs),
+            "--iterations",
+            "2",
+            "--first-gain",
+            "0.5",
+            "--reg",
+            "0.25",
+            "--gain",
+            gain,
+            "--json",
+            "--out",
+            str(root / name),
+        )
         assert r.returncode in (0, 1), r.stderr  # 1: not converged, which a flat FRF is not
         out[name] = root / name
     out["target"] = root / "target.csv"
@@ -578,9 +783,25 @@ def test_iterate_ramps_reach_the_pre_flight(tmp_path: Path) -> None:
     fs = 500
     frf = flat_frf(tmp_path / "frf.npz", fs)
     deflection_target(tmp_path / "target.csv", fs, 0.080)
-    args = ["drive", "iterate", "--target", str(tmp_path / "target.csv"), "--frf", str(frf),
-            "--suspension", "hp_original", "--offline", "--fs", str(fs), "--iterations", "1",
-            "--first-gain", "0.5", "--reg", "0.25"]  # fmt: skip
+    args = [
+        "drive",
+        "iterate",
+        "--target",
+        str(tmp_path / "target.csv"),
+        "--frf",
+        str(frf),
+        "--suspension",
+        "hp_original",
+        "--offline",
+        "--fs",
+        str(fs),
+        "--iterations",
+        "1",
+        "--first-gain",
+        "0.5",
+        "--reg",
+        "0.25",
+    ]
     for ramp in ("--ramp-in-s", "--ramp-out-s"):
         r = run(*args, ramp, "0.01", "--out", str(tmp_path / ramp))
         one_line_exit_2(r, "drive 0 refused")
@@ -608,9 +829,22 @@ def test_bad_iterate_options_are_one_line_exit_2(
     fs = 500
     frf = flat_frf(tmp_path / "frf.npz", fs)
     deflection_target(tmp_path / "target.csv", fs, 0.005)
-    r = run("drive", "iterate", "--target", str(tmp_path / "target.csv"), "--frf", str(frf),
-            "--suspension", "hp_original", "--offline", "--fs", str(fs), *extra,
-            "--out", str(tmp_path / "o"))  # fmt: skip
+    r = run(
+        "drive",
+        "iterate",
+        "--target",
+        str(tmp_path / "target.csv"),
+        "--frf",
+        str(frf),
+        "--suspension",
+        "hp_original",
+        "--offline",
+        "--fs",
+        str(fs),
+        *extra,
+        "--out",
+        str(tmp_path / "o"),
+    )
     one_line_exit_2(r, needle)
 
 
@@ -663,10 +897,22 @@ def test_rerun_bind_reaches_the_viewer_run_and_campaign_start(
     monkeypatch.setattr(rerun_view, "viewer_executable", lambda: "rerun")
     camp = tmp_path / "c.yaml"
     camp.write_text("name: c\nroad_class: C\nspeed_kmh: 10\nduration_s: 2\nsuspensions: [linear]\n")
-    base = ["run", "--suspension", "linear", "--road", "C", "--speed-kmh", "10", "--duration-s",
-            "2"]  # fmt: skip
-    for args in (base, [*base, "--rerun-bind", "0.0.0.0"], ["campaign", str(camp),
-                 "--rerun-bind", "::"]):  # fmt: skip
+    base = [
+        "run",
+        "--suspension",
+        "linear",
+        "--road",
+        "C",
+        "--speed-kmh",
+        "10",
+        "--duration-s",
+        "2",
+    ]
+    for args in (
+        base,
+        [*base, "--rerun-bind", "0.0.0.0"],
+        ["campaign", str(camp), "--rerun-bind", "::"],
+    ):
         r = run(*args, "--rerun", "--out", str(tmp_path / "bags"))
         one_line_exit_2(r, "vbench: error: no display (test)")
     assert seen == ["127.0.0.1", "0.0.0.0", "::"]
@@ -689,8 +935,20 @@ def test_bad_run_options_are_refused_before_any_process(
     tmp_path: Path, extra: list[str], needle: str, ros_env_kept: None
 ) -> None:
     """``vbench run`` validates everything before it starts a process (so no ROS here)."""
-    r = run("run", "--suspension", "linear", "--road", "C", "--speed-kmh", "10", "--duration-s",
-            "2", "--out", str(tmp_path / "bags"), *extra)  # fmt: skip
+    r = run(
+        "run",
+        "--suspension",
+        "linear",
+        "--road",
+        "C",
+        "--speed-kmh",
+        "10",
+        "--duration-s",
+        "2",
+        "--out",
+        str(tmp_path / "bags"),
+        *extra,
+    )
     one_line_exit_2(r, needle)
     assert not any((tmp_path / "bags").glob("*"))
 
@@ -718,8 +976,23 @@ def test_bad_campaign_options_are_refused_before_any_run(
 def test_a_refused_run_leaves_no_out_folder_and_a_file_as_out_is_one_line(tmp_path: Path) -> None:
     """A run refused for bad input creates nothing; --out naming a file (or a path through one)
     is one line and exit 2, not a traceback. All refused before any ROS process starts."""
-    args = ["run", "--suspension", "hp_original", "--road", "D", "--speed-kmh", "10",
-            "--duration-s", "3", "--seed", "1", "--highpass-hz", "0.1", "--name", "a"]  # fmt: skip
+    args = [
+        "run",
+        "--suspension",
+        "hp_original",
+        "--road",
+        "D",
+        "--speed-kmh",
+        "10",
+        "--duration-s",
+        "3",
+        "--seed",
+        "1",
+        "--highpass-hz",
+        "0.1",
+        "--name",
+        "a",
+    ]
     bad = [*args[:2], "no_such_suspension", *args[3:]]
     one_line_exit_2(run(*bad, "--out", str(tmp_path / "new" / "sub")), "no_such_suspension")
     assert not (tmp_path / "new").exists()
@@ -744,8 +1017,13 @@ def test_output_to_a_closed_pipe_exits_quietly(unbuffered: str) -> None:
     env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
     if unbuffered:
         env["PYTHONUNBUFFERED"] = unbuffered
-    p = subprocess.run([vbench_exe(), "road", "check", "--road", "D", *ROAD, "--json"],
-                       stdout=w, stderr=subprocess.PIPE, env=env, timeout=120)  # fmt: skip
+    p = subprocess.run(
+        [vbench_exe(), "road", "check", "--road", "D", *ROAD, "--json"],
+        stdout=w,
+        stderr=subprocess.PIPE,
+        env=env,
+        timeout=120,
+    )
     os.close(w)
     err = p.stderr.decode()
     assert p.returncode == 141 and err == "", (p.returncode, err)

@@ -36,11 +36,15 @@ def config_files(folder: Path) -> tuple[Path, Path]:
     """Sensors with the pull-wire's offset at 0.100 m (shipped 0.125) and no wire noise; the
     actuator in ``mode: ideal`` (the platen is the setpoint)."""
     sensors, actuator = folder / "sensors.yaml", folder / "actuator.yaml"
-    sensors.write_text((SHIPPED / "sensors.yaml").read_text()
-                       .replace("wire_offset_m: 0.125", "wire_offset_m: 0.100")
-                       .replace("wire_noise_m: 2.0e-5", "wire_noise_m: 0.0"))  # fmt: skip
-    actuator.write_text((SHIPPED / "actuator.yaml").read_text()
-                        .replace("mode: servo", "mode: ideal"))  # fmt: skip
+    sensors.write_text(
+        (SHIPPED / "sensors.yaml")
+        .read_text()
+        .replace("wire_offset_m: 0.125", "wire_offset_m: 0.100")
+        .replace("wire_noise_m: 2.0e-5", "wire_noise_m: 0.0")
+    )
+    actuator.write_text(
+        (SHIPPED / "actuator.yaml").read_text().replace("mode: servo", "mode: ideal")
+    )
     return sensors, actuator
 
 
@@ -49,8 +53,9 @@ def rerun_server(procs: Processes, env: dict[str, str]) -> str:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    procs.start([str(BIN / "rerun"), "--port", str(port), "--bind", "127.0.0.1",
-                 "--serve-grpc"], env)  # fmt: skip
+    procs.start(
+        [str(BIN / "rerun"), "--port", str(port), "--bind", "127.0.0.1", "--serve-grpc"], env
+    )
     for _ in range(600):  # up to 60 s on a busy machine
         with socket.socket() as s:
             if s.connect_ex(("127.0.0.1", port)) == 0:
@@ -74,14 +79,58 @@ def test_run_and_campaign_options_reach_the_bag(
 ) -> None:
     sensors, actuator = config_files(tmp_path)
     url = rerun_server(procs, ros_env)
-    road = ["--gd-n0", "64e-6", "--waviness", "2.5", "--method", "spectral", "--speed-kmh",
-            "40", "--duration-s", "5", "--seed", "2", "--ramp-in-s", "1", "--ramp-out-s",
-            "0.5", "--band-lo", "0.05", "--band-hi", "1.0"]  # fmt: skip
-    bench = ["--sensors", str(sensors), "--actuator-config", str(actuator), "--lead-s", "0.3",
-             "--rerun", url]  # fmt: skip
-    r = subprocess.run([vbench_exe(), "run", "--suspension", "linear", *road, *bench, "--out",
-                        str(tmp_path), "--name", "opts", "--json"], env=ros_env,
-                       capture_output=True, text=True, cwd=REPO, timeout=600)  # fmt: skip
+    road = [
+        "--gd-n0",
+        "64e-6",
+        "--waviness",
+        "2.5",
+        "--method",
+        "spectral",
+        "--speed-kmh",
+        "40",
+        "--duration-s",
+        "5",
+        "--seed",
+        "2",
+        "--ramp-in-s",
+        "1",
+        "--ramp-out-s",
+        "0.5",
+        "--band-lo",
+        "0.05",
+        "--band-hi",
+        "1.0",
+    ]
+    bench = [
+        "--sensors",
+        str(sensors),
+        "--actuator-config",
+        str(actuator),
+        "--lead-s",
+        "0.3",
+        "--rerun",
+        url,
+    ]
+    r = subprocess.run(
+        [
+            vbench_exe(),
+            "run",
+            "--suspension",
+            "linear",
+            *road,
+            *bench,
+            "--out",
+            str(tmp_path),
+            "--name",
+            "opts",
+            "--json",
+        ],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=600,
+    )
     assert r.returncode == 0, r.stderr[-2000:]
     s = json.loads(r.stdout)
     assert s["outcome"] == "completed" and s["clean"], s
@@ -94,8 +143,7 @@ def test_run_and_campaign_options_reach_the_bag(
     # band, 64e-6 x 0.1^2.5 x (0.05^-1.5 - 1.0^-1.5) / 1.5 = 1.1933e-5 m^2 (55.6 m of road:
     # cells of 1 / 55.6 m; the band's edges fall inside cells, whose in-band part is kept)
     assert np.var(sp[1000:6000]) == pytest.approx(1.1933e-5, rel=1e-4)
-    assert np.var(sp[1000:6000]) == pytest.approx(band_variance(64e-6, 2.5, 0.05, 1.0),
-                                                  rel=1e-6)  # fmt: skip
+    assert np.var(sp[1000:6000]) == pytest.approx(band_variance(64e-6, 2.5, 0.05, 1.0), rel=1e-6)
     assert info["band_cpm"] == "0.05-1.0"
     assert info["method"] == "spectral" and float(info["gd_n0_m3"]) == 64e-6
     # the files as played are in the metadata, and they acted: ideal platen, 0.100 m wire
@@ -103,9 +151,20 @@ def test_run_and_campaign_options_reach_the_bag(
     assert info["actuator_yaml"] == actuator.read_text()
     np.testing.assert_array_equal(fb, sp)
     offline = tmp_path / "offline.csv"
-    sim = vbench_inprocess("simulate", "--suspension", "linear", *road, "--sensors",
-                           str(sensors), "--actuator-config", str(actuator), "--settle-s", "1",
-                           "--out", str(offline))  # fmt: skip
+    sim = vbench_inprocess(
+        "simulate",
+        "--suspension",
+        "linear",
+        *road,
+        "--sensors",
+        str(sensors),
+        "--actuator-config",
+        str(actuator),
+        "--settle-s",
+        "1",
+        "--out",
+        str(offline),
+    )
     assert sim.returncode == 0, sim.stderr
     c = csv(offline)
     np.testing.assert_allclose(wire, c["wire_m"], rtol=0, atol=1e-9)  # the same bench, offline
@@ -117,12 +176,27 @@ def test_run_and_campaign_options_reach_the_bag(
     assert "setpoint_lead_s" not in info
 
     camp = tmp_path / "c.yaml"
-    camp.write_text(yaml.safe_dump({"name": "c", "road_class": "C", "speed_kmh": 10.0,
-                                    "duration_s": 2.0, "seed": 4, "settle_s": 0.0,
-                                    "suspensions": ["linear"]}))  # fmt: skip
-    r = subprocess.run([vbench_exe(), "campaign", str(camp), *bench, "--out",
-                        str(tmp_path / "bags"), "--json"], env=ros_env, capture_output=True,
-                       text=True, cwd=REPO, timeout=600)  # fmt: skip
+    camp.write_text(
+        yaml.safe_dump(
+            {
+                "name": "c",
+                "road_class": "C",
+                "speed_kmh": 10.0,
+                "duration_s": 2.0,
+                "seed": 4,
+                "settle_s": 0.0,
+                "suspensions": ["linear"],
+            }
+        )
+    )
+    r = subprocess.run(
+        [vbench_exe(), "campaign", str(camp), *bench, "--out", str(tmp_path / "bags"), "--json"],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=600,
+    )
     assert r.returncode == 0, r.stderr[-2000:]
     (run,) = json.loads(r.stdout)
     assert run["outcome"] == "completed" and run["clean"], run
@@ -149,11 +223,34 @@ def test_bench_check_move_options_shape_the_recorded_motion(
     The metadata is checked first; a run stopped by such a stall is then checked for its
     smooth taper to rest instead of the whole motion."""
     stand_in(procs, ros_env)
-    r = subprocess.run([vbench_exe(), "bench", "check", "--domain-id", ros_env["ROS_DOMAIN_ID"],
-                        "--json", "--move", "--amplitude-mm", "2", "--period-s", "1",
-                        "--move-s", "3", "--lead-s", "1", "--discovery-s", "30", "--out",
-                        str(tmp_path)], env=ros_env, capture_output=True, text=True, cwd=REPO,
-                       timeout=300)  # fmt: skip
+    r = subprocess.run(
+        [
+            vbench_exe(),
+            "bench",
+            "check",
+            "--domain-id",
+            ros_env["ROS_DOMAIN_ID"],
+            "--json",
+            "--move",
+            "--amplitude-mm",
+            "2",
+            "--period-s",
+            "1",
+            "--move-s",
+            "3",
+            "--lead-s",
+            "1",
+            "--discovery-s",
+            "30",
+            "--out",
+            str(tmp_path),
+        ],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=300,
+    )
     rep = json.loads(r.stdout)
     bag = next(tmp_path.glob("bench_check_move_*"))
     info, sp, _, _ = streams(bag)
@@ -168,6 +265,7 @@ def test_bench_check_move_options_shape_the_recorded_motion(
     assert r.returncode == 0 and rep["ok"] is True, [x for x in rep["checks"] if not x["ok"]]
     assert sp.size == 7000
     t = np.arange(3000) / 1000
-    np.testing.assert_allclose(sp[2000:5000], 0.001 * (1 - np.cos(2 * np.pi * t)), rtol=0,
-                               atol=1e-9)  # fmt: skip
+    np.testing.assert_allclose(
+        sp[2000:5000], 0.001 * (1 - np.cos(2 * np.pi * t)), rtol=0, atol=1e-9
+    )
     assert np.max(sp) == pytest.approx(0.002, abs=1e-9)

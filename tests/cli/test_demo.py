@@ -17,9 +17,12 @@ from tests.sensor_noise import tolerance
 
 REF = REPO / "bags" / "reference"
 TRIO = ("air_spring", "hp_optimised", "hp_original")
-KEYS = {"rms_accel_mps2": "rms_accel", "rms_deflection_m": "rms_deflection",
-        "rms_tire_load_n": "rms_tyre_load",
-        "rms_tire_load_spring_n": "rms_tyre_load_spring"}  # fmt: skip
+KEYS = {
+    "rms_accel_mps2": "rms_accel",
+    "rms_deflection_m": "rms_deflection",
+    "rms_tire_load_n": "rms_tyre_load",
+    "rms_tire_load_spring_n": "rms_tyre_load_spring",
+}
 ROW = re.compile(r"^(\w+)\s+(rms_\w+)\s+([-+0-9.e]+)\s+([-+0-9.e]+)\s+([-+0-9.]+)$")
 
 
@@ -35,16 +38,26 @@ def _check_agreement(text: str, n: int) -> None:
 
 
 def test_agreement_of_the_reference_bags_with_the_simulator() -> None:
-    r = subprocess.run([sys.executable, "-m", "analysis.agreement", str(REF)], cwd=REPO,
-                       capture_output=True, text=True, timeout=300)  # fmt: skip
+    r = subprocess.run(
+        [sys.executable, "-m", "analysis.agreement", str(REF)],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert r.returncode == 0, r.stderr
     _check_agreement(r.stdout, n=3000)  # 8 s runs minus the 5 s settle time
 
 
 def test_suspension_curves_writes_its_figure(tmp_path: Path) -> None:
     png = tmp_path / "curves.png"
-    r = subprocess.run([sys.executable, "-m", "analysis.suspension_curves", str(png)], cwd=REPO,
-                       capture_output=True, text=True, timeout=300)  # fmt: skip
+    r = subprocess.run(
+        [sys.executable, "-m", "analysis.suspension_curves", str(png)],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert r.returncode == 0, r.stderr
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
 
@@ -53,10 +66,21 @@ def test_suspension_curves_writes_its_figure(tmp_path: Path) -> None:
 @pytest.mark.ros
 def test_make_demo_on_the_reference_campaign(ros_env: dict[str, str], tmp_path: Path) -> None:
     out, bags = tmp_path / "out", tmp_path / "bags"
-    r = subprocess.run(["make", "-C", str(REPO), "demo",
-                        "DEMO_CAMPAIGN=ros_ws/campaigns/reference.yaml", f"DEMO_OUT={out}",
-                        f"DEMO_BAGS={bags}"], env=ros_env, capture_output=True, text=True,
-                       timeout=1200)  # fmt: skip
+    r = subprocess.run(
+        [
+            "make",
+            "-C",
+            str(REPO),
+            "demo",
+            "DEMO_CAMPAIGN=ros_ws/campaigns/reference.yaml",
+            f"DEMO_OUT={out}",
+            f"DEMO_BAGS={bags}",
+        ],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=1200,
+    )
     assert r.returncode == 0, (r.stdout[-2000:], r.stderr[-2000:])
     for name in TRIO:
         meta = yaml.safe_load((bags / "reference" / name / "metadata.yaml").read_text())

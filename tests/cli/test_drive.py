@@ -201,14 +201,28 @@ def test_iteration_converges_on_a_linear_plant_and_keeps_the_best_when_error_gro
 
 
 def _vbench(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([vbench_exe(), *args], capture_output=True, text=True, cwd=REPO,
-                          timeout=900)  # fmt: skip
+    return subprocess.run(
+        [vbench_exe(), *args], capture_output=True, text=True, cwd=REPO, timeout=900
+    )
 
 
 def _target(tmp_path: Path) -> Path:
     run = tmp_path / "run.csv"
-    r = _vbench("simulate", "--suspension", "hp_original", "--road", "D", "--speed-kmh", "15",
-                "--duration-s", "60", "--seed", "77", "--out", str(run))  # fmt: skip
+    r = _vbench(
+        "simulate",
+        "--suspension",
+        "hp_original",
+        "--road",
+        "D",
+        "--speed-kmh",
+        "15",
+        "--duration-s",
+        "60",
+        "--seed",
+        "77",
+        "--out",
+        str(run),
+    )
     assert r.returncode == 0, r.stderr
     cols = run.read_text().splitlines()
     i = cols[0].split(",").index("a_s_mps2")
@@ -223,12 +237,37 @@ def noise_frf(tmp_path: Path) -> Path:
     runs = []
     for seed in (1, 2):
         noise, run = tmp_path / f"noise{seed}.csv", tmp_path / f"noise_run{seed}.csv"
-        r = _vbench("drive", "make", "noise", "--band-lo-hz", "0.2", "--band-hi-hz", "20",
-                    "--rms-m", "0.012", "--slope", "2", "--duration-s", "120", "--seed",
-                    str(seed), "--out", str(noise))  # fmt: skip
+        r = _vbench(
+            "drive",
+            "make",
+            "noise",
+            "--band-lo-hz",
+            "0.2",
+            "--band-hi-hz",
+            "20",
+            "--rms-m",
+            "0.012",
+            "--slope",
+            "2",
+            "--duration-s",
+            "120",
+            "--seed",
+            str(seed),
+            "--out",
+            str(noise),
+        )
         assert r.returncode == 0, r.stderr
-        r = _vbench("simulate", "--suspension", "hp_original", "--drive", str(noise), "--seed",
-                    str(seed), "--out", str(run))  # fmt: skip
+        r = _vbench(
+            "simulate",
+            "--suspension",
+            "hp_original",
+            "--drive",
+            str(noise),
+            "--seed",
+            str(seed),
+            "--out",
+            str(run),
+        )
         assert r.returncode == 0, r.stderr
         runs.append(str(run))
     frf = tmp_path / "frf.npz"
@@ -240,14 +279,29 @@ def noise_frf(tmp_path: Path) -> Path:
 def test_the_bar_offline_iteration_replicates_hp_original_on_class_d(tmp_path: Path) -> None:
     """Target: hp_original, class D, 15 km/h, seed 77, 60 s; FRF from noise, not that road."""
     target, frf = _target(tmp_path), noise_frf(tmp_path)
-    r = _vbench("drive", "iterate", "--target", str(target), "--frf", str(frf), "--suspension",
-                "hp_original", "--iterations", "6", "--offline", "--out", str(tmp_path / "it"),
-                "--json")  # fmt: skip
+    r = _vbench(
+        "drive",
+        "iterate",
+        "--target",
+        str(target),
+        "--frf",
+        str(frf),
+        "--suspension",
+        "hp_original",
+        "--iterations",
+        "6",
+        "--offline",
+        "--out",
+        str(tmp_path / "it"),
+        "--json",
+    )
     assert r.returncode in (0, 1), r.stderr
     rep = json.loads(r.stdout)
     errs = [i["rms_error"] for i in rep["iterations"]]
-    print(f"offline iteration errors: {[round(e, 4) for e in errs]}; PSD within "
-          f"{rep['psd_max_abs_db']:.2f} dB over 0.5-15 Hz")  # fmt: skip
+    print(
+        f"offline iteration errors: {[round(e, 4) for e in errs]}; PSD within "
+        f"{rep['psd_max_abs_db']:.2f} dB over 0.5-15 Hz"
+    )
     assert len(errs) <= 6 and rep["final_rms_error"] <= 0.10
     assert rep["final_rms_error"] == pytest.approx(min(errs))
     assert rep["psd_max_abs_db"] <= 1.0
@@ -261,8 +315,19 @@ def test_iterate_bad_input_is_one_line_exit_2(tmp_path: Path) -> None:
     bad.write_text("t_s,a_s_mps2,deflection_m\n0,0,0\n0.001,1,1\n")
     frf = tmp_path / "f.npz"
     frf.write_bytes(b"not an npz")
-    r = _vbench("drive", "iterate", "--target", str(bad), "--frf", str(frf), "--suspension",
-                "hp_original", "--offline", "--out", str(tmp_path / "o"))  # fmt: skip
+    r = _vbench(
+        "drive",
+        "iterate",
+        "--target",
+        str(bad),
+        "--frf",
+        str(frf),
+        "--suspension",
+        "hp_original",
+        "--offline",
+        "--out",
+        str(tmp_path / "o"),
+    )
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
     assert "one channel column" in r.stderr
     r = _vbench("run", "--suspension", "linear", "--drive", str(bad), "--road", "D")
@@ -292,11 +357,24 @@ def test_campaign_may_name_a_drive_file_and_its_runs_carry_it(tmp_path: Path) ->
     bad.write_text("name: c\ndrive: noise.csv\nspeed_kmh: 15\nsuspensions: [linear]\n")
     with pytest.raises(ConfigError, match="'speed_kmh' does not apply to a drive file"):
         load_campaign(bad)
-    ns = argparse.Namespace(drive=Path(c["drive"]), seed=3, fs=FS, envelope=None, ramp_in_s=2.0,
-                            ramp_out_s=2.0, flow_window=8, lead_s=0.5, vehicle=None,
-                            actuator_config=None,
-                            sensors=None, safety=None, hardware=False, realtime=False,
-                            rerun=None, rerun_save=None)  # fmt: skip
+    ns = argparse.Namespace(
+        drive=Path(c["drive"]),
+        seed=3,
+        fs=FS,
+        envelope=None,
+        ramp_in_s=2.0,
+        ramp_out_s=2.0,
+        flow_window=8,
+        lead_s=0.5,
+        vehicle=None,
+        actuator_config=None,
+        sensors=None,
+        safety=None,
+        hardware=False,
+        realtime=False,
+        rerun=None,
+        rerun_save=None,
+    )
     spec = prepare(ns, "linear", tmp_path / "bag", None)
     sha = hashlib.sha256((tmp_path / "noise.csv").read_bytes()).hexdigest()
     assert spec.road_params["drive_sha256"] == sha == spec.run_info["drive_sha256"]

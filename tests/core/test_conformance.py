@@ -12,8 +12,12 @@ FB = contract.ACTUATOR_FEEDBACK
 GOOD_EP = [Endpoint("/driver", FB.msg_type, "reliable", "volatile")]
 
 
-def _seen(stamps: np.ndarray, arrival: np.ndarray | None = None, frame: str = "actuator",
-          names: tuple[str, ...] = ("actuator",)) -> Seen:  # fmt: skip
+def _seen(
+    stamps: np.ndarray,
+    arrival: np.ndarray | None = None,
+    frame: str = "actuator",
+    names: tuple[str, ...] = ("actuator",),
+) -> Seen:
     arr = stamps + 3 * MS if arrival is None else arrival
     return Seen(stamps, arr, {frame}, {names})
 

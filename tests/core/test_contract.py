@@ -49,17 +49,24 @@ def test_one_status_topic_per_node() -> None:
     the contract with the status type, QoS and rate; the legacy shared name is read only."""
     topics = contract.status_topics()
     assert [t.name for t in topics] == [
-        "/vbench/status/road", "/vbench/status/bench", "/vbench/status/supervisor",
+        "/vbench/status/road",
+        "/vbench/status/bench",
+        "/vbench/status/supervisor",
         "/vbench/status/recorder",
-    ]  # fmt: skip
+    ]
     assert set(contract.STATUS_BY_NODE) == {
-        "vbench_road", "vbench_sim_bench", "vbench_supervisor", "vbench_recorder"}  # fmt: skip
+        "vbench_road",
+        "vbench_sim_bench",
+        "vbench_supervisor",
+        "vbench_recorder",
+    }
     for t in topics:
         assert t in contract.TOPICS and contract.is_status(t.name)
         assert t.msg_type == "diagnostic_msgs/msg/DiagnosticArray" and t.rate_hz == 10.0
         assert t.qos == contract.STATUS_QOS and t.frame_id == contract.FRAME_BENCH
     assert contract.is_status("/vbench/status") and contract.LEGACY_STATUS not in {
-        t.name for t in contract.TOPICS}  # fmt: skip
+        t.name for t in contract.TOPICS
+    }
     assert not contract.is_status(contract.ESTOP.name)
     assert not contract.is_status("/vbench/status/other")
 
@@ -70,6 +77,9 @@ def test_no_module_spells_a_status_topic() -> None:
     root = Path(__file__).resolve().parents[2]
     files = [*source_files(), *root.glob("tests/*probe*.py"), *root.glob("tests/hw_*.py")]
     assert len(files) > 30
-    spelled = [f.relative_to(root) for f in files
-               if f.name != "contract.py" and "/vbench/status" in f.read_text()]  # fmt: skip
+    spelled = [
+        f.relative_to(root)
+        for f in files
+        if f.name != "contract.py" and "/vbench/status" in f.read_text()
+    ]
     assert not spelled, spelled

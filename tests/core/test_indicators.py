@@ -60,9 +60,12 @@ def test_the_indicators_have_one_home() -> None:
 
     home = PACKAGES["vbench_core"] / "indicators.py"
     home2 = PACKAGES["analysis"] / "recorded.py"
-    defs = re.compile(r"^(def (rms|analysis_window|tyre_load_from_rod|tyre_compression_from_rod|"
-                      r"from_states|from_sensors|from_bag|peak|crest_factor|saturation_share)\(|"
-                      r"(SETTLE_S|TYRE_RATE_LOWPASS_HZ) = )", re.M)  # fmt: skip
+    defs = re.compile(
+        r"^(def (rms|analysis_window|tyre_load_from_rod|tyre_compression_from_rod|"
+        r"from_states|from_sensors|from_bag|peak|crest_factor|saturation_share)\(|"
+        r"(SETTLE_S|TYRE_RATE_LOWPASS_HZ) = )",
+        re.M,
+    )
     assert len(defs.findall(home.read_text())) == 11
     assert len(defs.findall(home2.read_text())) == 1
     others = [p for p in source_files() if p not in (home, home2)]

@@ -36,8 +36,10 @@ def test_gaps_count_every_missing_sample() -> None:
     ks = [*range(0, 10), *range(13, 20), *range(30, 40)]  # 3 lost after 9, 10 lost after 19
     tr = _track(ks)
     assert (tr.count, tr.gaps, tr.missing, tr.disorder) == (27, 2, 13, 0)
-    assert tr.events == [(contract.stamp_ns(T0, 13, 1000), 3),
-                         (contract.stamp_ns(T0, 30, 1000), 10)]  # fmt: skip
+    assert tr.events == [
+        (contract.stamp_ns(T0, 13, 1000), 3),
+        (contract.stamp_ns(T0, 30, 1000), 10),
+    ]
     clean, problems = verdict({"/a": tr}, {"/a": 40})
     assert not clean
     assert problems == ["/a: 2 gap(s), 13 sample(s) missing", "/a: received 27 of 40 published"]

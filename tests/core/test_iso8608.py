@@ -43,8 +43,9 @@ def _literals(path: Path) -> set[str]:
                 out.add(repr(float(t.string)))
             except ValueError:  # hex, complex: not the standard's numbers
                 out.add(t.string)
-        elif t.type == tokenize.STRING and not (i and toks[i - 1].type in (
-                tokenize.INDENT, tokenize.NEWLINE, tokenize.NL)):  # fmt: skip
+        elif t.type == tokenize.STRING and not (
+            i and toks[i - 1].type in (tokenize.INDENT, tokenize.NEWLINE, tokenize.NL)
+        ):
             out.add(t.string.strip("\"'rbf"))
     return out
 
@@ -76,8 +77,9 @@ def test_every_user_takes_the_standard_from_the_one_module() -> None:
     assert spectra.psd is iso8608.psd and spectra.IsoFit is iso8608.IsoFit
     spec = make_spec(road_class="E", speed_kmh=20, duration_s=10)
     assert (spec.gd_n0_m3, spec.n_lo, spec.n_hi) == (iso8608.GD_N0_M3["E"], *iso8608.BAND_CPM)
-    args = build_parser().parse_args(["road", "check", "--class", "D", "--speed-kmh", "10",
-                                      "--duration-s", "5"])  # fmt: skip
+    args = build_parser().parse_args(
+        ["road", "check", "--class", "D", "--speed-kmh", "10", "--duration-s", "5"]
+    )
     assert (args.band_lo, args.band_hi) == iso8608.BAND_CPM
 
 

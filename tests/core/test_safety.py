@@ -29,21 +29,56 @@ def test_shipped_limits_are_the_yaml() -> None:
 # check name, what its cause says, warn and trip limits, and a feed that puts value v on it
 Feed = Callable[[Supervisor, float], list[Event]]
 CHECKS: list[tuple[str, str, float, float, Feed]] = [
-    ("setpoint_stroke", "setpoint position (m)", LIM.stroke_warn_m, LIM.stroke_trip_m,
-     lambda s, v: s.setpoint(v, 0.0, 7, 0.0)),
-    ("setpoint_velocity", "setpoint velocity (m/s)", LIM.velocity_warn_mps,
-     LIM.velocity_trip_mps, lambda s, v: s.setpoint(0.0, v, 7, 0.0)),
-    ("actuator_stroke", "actuator position (m)", LIM.stroke_warn_m, LIM.stroke_trip_m,
-     lambda s, v: s.feedback(v, 0.0, 7, 0.0)),
-    ("actuator_velocity", "actuator velocity (m/s)", LIM.velocity_warn_mps,
-     LIM.velocity_trip_mps, lambda s, v: s.feedback(0.0, v, 7, 0.0)),
-    ("sprung_accel", "sprung acceleration (m/s^2)", LIM.accel_warn_mps2, LIM.accel_trip_mps2,
-     lambda s, v: s.accel(v, False, 7, 0.0)),
-    ("suspension_travel", "suspension travel (m)", LIM.travel_warn_m, LIM.travel_trip_m,
-     lambda s, v: s.displacement(LIM.wire_offset_m + v, LIM.rod_offset_m, False, False, 7, 0.0)),
-    ("tyre_unloading", "tyre unloading (m)", LIM.tyre_unload_warn_m, LIM.tyre_unload_trip_m,
-     lambda s, v: s.displacement(LIM.wire_offset_m, LIM.rod_offset_m + v, False, False, 7, 0.0)),
-]  # fmt: skip
+    (
+        "setpoint_stroke",
+        "setpoint position (m)",
+        LIM.stroke_warn_m,
+        LIM.stroke_trip_m,
+        lambda s, v: s.setpoint(v, 0.0, 7, 0.0),
+    ),
+    (
+        "setpoint_velocity",
+        "setpoint velocity (m/s)",
+        LIM.velocity_warn_mps,
+        LIM.velocity_trip_mps,
+        lambda s, v: s.setpoint(0.0, v, 7, 0.0),
+    ),
+    (
+        "actuator_stroke",
+        "actuator position (m)",
+        LIM.stroke_warn_m,
+        LIM.stroke_trip_m,
+        lambda s, v: s.feedback(v, 0.0, 7, 0.0),
+    ),
+    (
+        "actuator_velocity",
+        "actuator velocity (m/s)",
+        LIM.velocity_warn_mps,
+        LIM.velocity_trip_mps,
+        lambda s, v: s.feedback(0.0, v, 7, 0.0),
+    ),
+    (
+        "sprung_accel",
+        "sprung acceleration (m/s^2)",
+        LIM.accel_warn_mps2,
+        LIM.accel_trip_mps2,
+        lambda s, v: s.accel(v, False, 7, 0.0),
+    ),
+    (
+        "suspension_travel",
+        "suspension travel (m)",
+        LIM.travel_warn_m,
+        LIM.travel_trip_m,
+        lambda s, v: s.displacement(LIM.wire_offset_m + v, LIM.rod_offset_m, False, False, 7, 0.0),
+    ),
+    (
+        "tyre_unloading",
+        "tyre unloading (m)",
+        LIM.tyre_unload_warn_m,
+        LIM.tyre_unload_trip_m,
+        lambda s, v: s.displacement(LIM.wire_offset_m, LIM.rod_offset_m + v, False, False, 7, 0.0),
+    ),
+]
 IDS = [c[0] for c in CHECKS]
 SIGNED = IDS[:-1]  # tyre unloading is one-sided: only extension unloads the tyre
 
@@ -112,30 +147,40 @@ def test_a_warning_on_one_check_does_not_hide_another() -> None:
     warn_v = 0.5 * (LIM.velocity_warn_mps + LIM.velocity_trip_mps)  # between warn and trip
     ev = sup.setpoint(0.095, warn_v, 3, 0.0)
     assert [(e.level, e.check) for e in ev] == [
-        ("warn", "setpoint_stroke"), ("warn", "setpoint_velocity")]  # fmt: skip
+        ("warn", "setpoint_stroke"),
+        ("warn", "setpoint_velocity"),
+    ]
     ev = sup.feedback(0.095, 1.01 * LIM.velocity_trip_mps, 4, 0.0)
     assert [(e.level, e.check) for e in ev] == [
-        ("warn", "actuator_stroke"), ("trip", "actuator_velocity")]  # fmt: skip
+        ("warn", "actuator_stroke"),
+        ("trip", "actuator_velocity"),
+    ]
 
 
 @pytest.mark.parametrize(
     ("sensor", "feed"),
     [
         ("accelerometer", lambda s: s.accel(0.0, True, 5, 0.0)),
-        ("pull-wire", lambda s: s.displacement(LIM.wire_offset_m, LIM.rod_offset_m,
-                                               True, False, 5, 0.0)),
-        ("pull-rod", lambda s: s.displacement(LIM.wire_offset_m, LIM.rod_offset_m,
-                                              False, True, 5, 0.0)),
+        (
+            "pull-wire",
+            lambda s: s.displacement(LIM.wire_offset_m, LIM.rod_offset_m, True, False, 5, 0.0),
+        ),
+        (
+            "pull-rod",
+            lambda s: s.displacement(LIM.wire_offset_m, LIM.rod_offset_m, False, True, 5, 0.0),
+        ),
     ],
-)  # fmt: skip
+)
 @pytest.mark.parametrize("action", ["trip", "warn"])
-def test_saturation_flags(sensor: str, feed: Callable[[Supervisor], list[Event]],
-                          action: str) -> None:  # fmt: skip
+def test_saturation_flags(
+    sensor: str, feed: Callable[[Supervisor], list[Event]], action: str
+) -> None:
     lim = Limits(**{**asdict(LIM), "saturation_action": action})
     sup = Supervisor(lim, paced=False)
     ev = feed(sup)
     assert [(e.level, e.check, e.cause, e.stamp_ns) for e in ev] == [
-        (action, f"{sensor}_saturation", f"{sensor} saturated", 5)]  # fmt: skip
+        (action, f"{sensor}_saturation", f"{sensor} saturated", 5)
+    ]
     assert (sup.tripped is not None) == (action == "trip")
     assert feed(sup) == []  # said once; a trip stays latched
     assert sup.accel(0.0, False, 6, 0.0) == []
@@ -146,8 +191,9 @@ def test_estop_and_an_undecodable_message_trip() -> None:
     assert sup.estop(11) == [Event("trip", "estop", "e-stop pressed", 11)]
     sup.reset()
     ev = sup.fault("undecodable message on /vbench/actuator/setpoint", 12)
-    assert ev == [Event("trip", "bad_message",
-                        "undecodable message on /vbench/actuator/setpoint", 12)]  # fmt: skip
+    assert ev == [
+        Event("trip", "bad_message", "undecodable message on /vbench/actuator/setpoint", 12)
+    ]
 
 
 def test_messages_the_supervisor_node_cannot_read_raise_what_it_catches() -> None:
@@ -246,8 +292,7 @@ def _feed(sup: Supervisor, sensor: str, stamp: int, wall: int) -> list[Event]:
         return sup.feedback(0.0, 0.0, stamp, now, wall)
     if sensor == "accel":
         return sup.accel(0.0, False, stamp, now, wall)
-    return sup.displacement(LIM.wire_offset_m, LIM.rod_offset_m, False, False, stamp, now,
-                            wall)  # fmt: skip
+    return sup.displacement(LIM.wire_offset_m, LIM.rod_offset_m, False, False, stamp, now, wall)
 
 
 @pytest.mark.parametrize("sensor", ["feedback", "accel", "displacement"])
@@ -271,8 +316,10 @@ def test_a_sensor_sample_taken_late_trips_on_its_own_stamp(sensor: str) -> None:
         if ev:
             break
     assert [(e.level, e.check, e.stamp_ns) for e in ev] == [("trip", f"{sensor}_late", 1000 * ms)]
-    assert ev[0].cause == (f"{sensor} sample taken 1.000 s late (sent late by the bench, or "
-                           "this supervisor fell behind)")  # fmt: skip
+    assert ev[0].cause == (
+        f"{sensor} sample taken 1.000 s late (sent late by the bench, or "
+        "this supervisor fell behind)"
+    )
     assert sup.late_max_s == pytest.approx(1.0, abs=1e-3)
 
 
@@ -337,10 +384,14 @@ def _write(tmp_path: Path, **changes: object) -> Path:
 
 @pytest.mark.parametrize(
     ("warn", "trip"),
-    [("stroke_warn_m", "stroke_trip_m"), ("velocity_warn_mps", "velocity_trip_mps"),
-     ("accel_warn_mps2", "accel_trip_mps2"), ("travel_warn_m", "travel_trip_m"),
-     ("tyre_unload_warn_m", "tyre_unload_trip_m")],
-)  # fmt: skip
+    [
+        ("stroke_warn_m", "stroke_trip_m"),
+        ("velocity_warn_mps", "velocity_trip_mps"),
+        ("accel_warn_mps2", "accel_trip_mps2"),
+        ("travel_warn_m", "travel_trip_m"),
+        ("tyre_unload_warn_m", "tyre_unload_trip_m"),
+    ],
+)
 def test_warn_must_be_below_trip(tmp_path: Path, warn: str, trip: str) -> None:
     t = yaml.safe_load(DEFAULT_SAFETY.read_text())[trip]
     for w in (t, t * 1.01):

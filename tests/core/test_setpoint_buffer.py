@@ -19,14 +19,17 @@ def _road(n: int) -> tuple[np.ndarray, np.ndarray]:
     """A 2 Hz sine of 10 mm under a raised-cosine ramp-in of 200 samples (starts at rest)."""
     t = np.arange(n) / FS
     s = np.clip(np.arange(n) / 200, 0, 1)
-    m, dm = 0.5 * (1 - np.cos(np.pi * s)), np.where(np.arange(n) < 200, 0.5 * np.pi *
-                                                     np.sin(np.pi * s) * FS / 200, 0.0)
+    m, dm = (
+        0.5 * (1 - np.cos(np.pi * s)),
+        np.where(np.arange(n) < 200, 0.5 * np.pi * np.sin(np.pi * s) * FS / 200, 0.0),
+    )
     w, wd = 0.01 * np.sin(4 * np.pi * t), 0.01 * 4 * np.pi * np.cos(4 * np.pi * t)
     return m * w, m * wd + dm * w
 
 
-def _run(arrival: np.ndarray, n_ticks: int, w: np.ndarray, wd: np.ndarray,
-         buf: SetpointBuffer) -> np.ndarray:
+def _run(
+    arrival: np.ndarray, n_ticks: int, w: np.ndarray, wd: np.ndarray, buf: SetpointBuffer
+) -> np.ndarray:
     """Setpoint k (stamped T0 + (k + LEAD) P) is pushed at driver tick ``arrival[k]``; returns
     the commands of ticks 0 .. n_ticks - 1 as an (n, 2) array."""
     out = np.zeros((n_ticks, 2))

@@ -17,9 +17,23 @@ pytestmark = pytest.mark.ros
 
 
 def _check(env: dict[str, str]) -> tuple[int, dict]:
-    r = subprocess.run([vbench_exe(), "bench", "check", "--domain-id", env["ROS_DOMAIN_ID"],
-                        "--json", "--duration-s", "2"], env=env, capture_output=True, text=True,
-                       cwd=REPO, timeout=120)  # fmt: skip
+    r = subprocess.run(
+        [
+            vbench_exe(),
+            "bench",
+            "check",
+            "--domain-id",
+            env["ROS_DOMAIN_ID"],
+            "--json",
+            "--duration-s",
+            "2",
+        ],
+        env=env,
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=120,
+    )
     return r.returncode, json.loads(r.stdout)
 
 
@@ -31,16 +45,25 @@ def test_the_stand_in_passes(procs: Processes, ros_env: dict[str, str]) -> None:
     stand_in(procs, ros_env)
     rc, rep = _check(ros_env)
     assert rc == 0 and rep["ok"] is True, _failed(rep)
-    assert {c["name"] for c in rep["checks"]} >= {"publisher", "qos", "frame", "rate", "stamps",
-                                                   "clock"}  # fmt: skip
+    assert {c["name"] for c in rep["checks"]} >= {
+        "publisher",
+        "qos",
+        "frame",
+        "rate",
+        "stamps",
+        "clock",
+    }
     assert rep["ros_domain_id"] == ros_env["ROS_DOMAIN_ID"]
 
 
-@pytest.mark.parametrize(("param", "must_fail"), [
-    ("fs_hz:=500", {"rate", "stamps"}),
-    ("fault:=publish_time_stamps", {"stamps"}),
-    ("fault:=frame", {"frame"}),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("param", "must_fail"),
+    [
+        ("fs_hz:=500", {"rate", "stamps"}),
+        ("fault:=publish_time_stamps", {"stamps"}),
+        ("fault:=frame", {"frame"}),
+    ],
+)
 def test_a_faulty_stand_in_is_caught(
     procs: Processes, ros_env: dict[str, str], param: str, must_fail: set[str]
 ) -> None:
@@ -53,7 +76,11 @@ def test_a_faulty_stand_in_is_caught(
 
 
 def test_a_wrong_type_is_caught(procs: Processes, ros_env: dict[str, str]) -> None:
-    wrong = procs.start([sys.executable, "-c", f"""
+    wrong = procs.start(
+        [
+            sys.executable,
+            "-c",
+            f"""
 import rclpy, time
 from std_msgs.msg import Float64MultiArray
 rclpy.init()
@@ -63,7 +90,10 @@ print("ready", flush=True)
 while True:
     p.publish(Float64MultiArray(data=[0.0]))
     time.sleep(0.001)
-"""], ros_env)  # fmt: skip
+""",
+        ],
+        ros_env,
+    )
     assert wrong.stdout is not None and wrong.stdout.readline().strip() == "ready"
     stand_in(procs, ros_env)  # the other streams are right; the feedback has two publishers
     rc, rep = _check(ros_env)
@@ -77,9 +107,24 @@ def test_move_plays_the_test_motion_through_the_safety_chain(
     feedback follows the setpoints' play time by 0-50 ms (the stand-in's servo lag), and the
     tracking error is small; the bag is kept."""
     stand_in(procs, ros_env)
-    r = subprocess.run([vbench_exe(), "bench", "check", "--domain-id", ros_env["ROS_DOMAIN_ID"],
-                        "--json", "--move", "--out", str(tmp_path)], env=ros_env,
-                       capture_output=True, text=True, cwd=REPO, timeout=300)  # fmt: skip
+    r = subprocess.run(
+        [
+            vbench_exe(),
+            "bench",
+            "check",
+            "--domain-id",
+            ros_env["ROS_DOMAIN_ID"],
+            "--json",
+            "--move",
+            "--out",
+            str(tmp_path),
+        ],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=300,
+    )
     rep = json.loads(r.stdout)
     c = {x["name"]: x for x in rep["checks"] if x["topic"] == contract.ACTUATOR_FEEDBACK.name}
     assert "motion" in c and "latency" in c, [x for x in rep["checks"] if not x["ok"]]

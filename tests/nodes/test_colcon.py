@@ -61,8 +61,14 @@ def test_colcon_build_of_a_workspace_copy(tmp_path: Path, ros_env: dict[str, str
                 if "=" in line and ":" in line:
                     name, target = (x.strip() for x in line.split("=", 1))
                     scripts[name] = target.split(":")[0]
-    assert set(scripts) >= {"road_node", "recorder", "supervisor", "replay", "rerun_bridge",
-                            "bench_node"}, scripts  # fmt: skip
+    assert set(scripts) >= {
+        "road_node",
+        "recorder",
+        "supervisor",
+        "replay",
+        "rerun_bridge",
+        "bench_node",
+    }, scripts
     probe = """
 import importlib, sys
 repo, venv, inst, *mods = sys.argv[1:]
@@ -83,9 +89,22 @@ assert not bad and "analysis" not in sys.modules, bad
 print(" ".join(sorted({n.split(".")[0] for n in sys.modules})))
 print(len(ours))
 """
-    out = subprocess.run([sys.executable, "-c", probe, str(REPO), str(BIN.parent), str(inst),
-                          *sorted(set(scripts.values()))], env=env, capture_output=True,
-                         text=True, cwd=tmp_path, timeout=300)  # fmt: skip
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            probe,
+            str(REPO),
+            str(BIN.parent),
+            str(inst),
+            *sorted(set(scripts.values())),
+        ],
+        env=env,
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=300,
+    )
     assert out.returncode == 0 and int(out.stdout.split()[-1]) > 10, out.stdout + out.stderr
     # the ROS packages the nodes import are declared (rclpy's own interfaces aside)
     imported = set(out.stdout.splitlines()[-2].split())
@@ -107,8 +126,17 @@ print(len(ours))
     assert bad.returncode == 2 and "unknown ISO 8608 road class" in bad.stderr
     # the bench node finds its shipped suspension files in the installed package
     bad = subprocess.run(
-        [sys.executable, str(inst / "sim_nodes/lib/sim_nodes/bench_node"), "--ros-args",
-         "-p", "suspension:=hp_imaginary"],
-        env=env, capture_output=True, text=True, cwd=tmp_path, timeout=120,
-    )  # fmt: skip
+        [
+            sys.executable,
+            str(inst / "sim_nodes/lib/sim_nodes/bench_node"),
+            "--ros-args",
+            "-p",
+            "suspension:=hp_imaginary",
+        ],
+        env=env,
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=120,
+    )
     assert bad.returncode == 2 and "shipped: air_spring, hp_optimised" in bad.stderr, bad.stderr

@@ -21,20 +21,47 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 
 def _vbench(env: dict[str, str], *args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([vbench_exe(), *args], env=env, capture_output=True, text=True,
-                          cwd=REPO, timeout=1800)  # fmt: skip
+    return subprocess.run(
+        [vbench_exe(), *args], env=env, capture_output=True, text=True, cwd=REPO, timeout=1800
+    )
 
 
 def test_sweep_run_records_a_complete_bag_and_its_transmissibility_is_the_closed_form(
     ros_env: dict[str, str], tmp_path: Path
 ) -> None:
     sweep = tmp_path / "sweep.csv"
-    r = _vbench(ros_env, "drive", "make", "sweep", "--f-start-hz", "0.1", "--f-stop-hz", "20",
-                "--velocity-mps", "0.06", "--duration-s", "40", "--fade-s", "2",
-                "--out", str(sweep))  # fmt: skip
+    r = _vbench(
+        ros_env,
+        "drive",
+        "make",
+        "sweep",
+        "--f-start-hz",
+        "0.1",
+        "--f-stop-hz",
+        "20",
+        "--velocity-mps",
+        "0.06",
+        "--duration-s",
+        "40",
+        "--fade-s",
+        "2",
+        "--out",
+        str(sweep),
+    )
     assert r.returncode == 0, r.stderr
-    r = _vbench(ros_env, "run", "--suspension", "linear", "--drive", str(sweep), "--out",
-                str(tmp_path), "--name", "sweep", "--json")  # fmt: skip
+    r = _vbench(
+        ros_env,
+        "run",
+        "--suspension",
+        "linear",
+        "--drive",
+        str(sweep),
+        "--out",
+        str(tmp_path),
+        "--name",
+        "sweep",
+        "--json",
+    )
     assert r.returncode == 0, r.stderr[-2000:]
     s = json.loads(r.stdout)
     assert s["outcome"] == "completed" and s["clean"]
@@ -45,16 +72,28 @@ def test_sweep_run_records_a_complete_bag_and_its_transmissibility_is_the_closed
     assert custom["drive_sha256"] == file_sha256(sweep)
     assert custom["drive_file"] == str(sweep.resolve())
     frf = tmp_path / "frf.npz"
-    r = _vbench(ros_env, "drive", "identify", str(tmp_path / "sweep"), "--response", "accel",
-                "--seg-s", "5", "--out", str(frf))  # fmt: skip
+    r = _vbench(
+        ros_env,
+        "drive",
+        "identify",
+        str(tmp_path / "sweep"),
+        "--response",
+        "accel",
+        "--seg-s",
+        "5",
+        "--out",
+        str(frf),
+    )
     assert r.returncode == 0, r.stderr
     h = load_frf(frf)
     ha, _, _ = _closed_form(load_vehicle(), 26_000.0, 8_000.0, load_actuator(), h.f_hz)
     sel = (h.coherence > 0.9) & (h.f_hz >= 0.1) & (h.f_hz <= 20.0)  # coherent, in the sweep
     db = 20 * np.log10(np.abs(h.h[sel]) / np.sqrt(ha[sel]))
     lo, hi, worst = h.f_hz[sel].min(), h.f_hz[sel].max(), np.max(np.abs(db))
-    print(f"sweep transmissibility vs closed form: {sel.sum()} lines {lo:g}-{hi:g} Hz, "
-          f"max {worst:.2f} dB")
+    print(
+        f"sweep transmissibility vs closed form: {sel.sum()} lines {lo:g}-{hi:g} Hz, "
+        f"max {worst:.2f} dB"
+    )
     assert sel.sum() > 50 and h.f_hz[sel].min() < 1.0 and h.f_hz[sel].max() > 15.0
     assert np.max(np.abs(db)) <= 1.0
 
@@ -66,24 +105,58 @@ def test_drive_iteration_through_ros_replicates_hp_original(
     """The bar through ROS: every iteration a real ``vbench run --drive`` (accelerated
     lockstep); the FRF from offline noise runs (not from the target's road)."""
     target, frf = _target(tmp_path), noise_frf(tmp_path)
-    r = _vbench(ros_env, "drive", "iterate", "--target", str(target), "--frf", str(frf),
-                "--suspension", "hp_original", "--iterations", "6", "--goal", "0.10",
-                "--out", str(tmp_path / "it"), "--json")  # fmt: skip
+    r = _vbench(
+        ros_env,
+        "drive",
+        "iterate",
+        "--target",
+        str(target),
+        "--frf",
+        str(frf),
+        "--suspension",
+        "hp_original",
+        "--iterations",
+        "6",
+        "--goal",
+        "0.10",
+        "--out",
+        str(tmp_path / "it"),
+        "--json",
+    )
     assert r.returncode == 0, r.stderr[-2000:]
     rep = json.loads(r.stdout)
     errs = [i["rms_error"] for i in rep["iterations"]]
-    print(f"ROS iteration errors: {[round(e, 4) for e in errs]}; PSD within "
-          f"{rep['psd_max_abs_db']:.2f} dB over 0.5-15 Hz")  # fmt: skip
+    print(
+        f"ROS iteration errors: {[round(e, 4) for e in errs]}; PSD within "
+        f"{rep['psd_max_abs_db']:.2f} dB over 0.5-15 Hz"
+    )
     assert rep["mode"] == "ros" and len(errs) <= 6 and rep["final_rms_error"] <= 0.10
     # the offline rehearsal predicts the bench: lockstep plays what simulate computes
-    r = _vbench(ros_env, "drive", "iterate", "--target", str(target), "--frf", str(frf),
-                "--suspension", "hp_original", "--iterations", "6", "--goal", "0.10",
-                "--offline", "--out", str(tmp_path / "offline"), "--json")  # fmt: skip
+    r = _vbench(
+        ros_env,
+        "drive",
+        "iterate",
+        "--target",
+        str(target),
+        "--frf",
+        str(frf),
+        "--suspension",
+        "hp_original",
+        "--iterations",
+        "6",
+        "--goal",
+        "0.10",
+        "--offline",
+        "--out",
+        str(tmp_path / "offline"),
+        "--json",
+    )
     assert r.returncode == 0, r.stderr[-2000:]
     off = [i["rms_error"] for i in json.loads(r.stdout)["iterations"]]
     np.testing.assert_allclose(errs, off, rtol=1e-3)
     for i in rep["iterations"]:
         bag = Path(i["bag"])
-        custom = yaml.safe_load((bag / "metadata.yaml").read_text())[
-            "rosbag2_bagfile_information"]["custom_data"]  # fmt: skip
+        custom = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"][
+            "custom_data"
+        ]
         assert custom["outcome"] == "completed" and custom["drive_sha256"] == i["sha256"]

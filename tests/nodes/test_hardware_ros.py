@@ -30,8 +30,9 @@ MS = 1_000_000
 MAX_STEP_M = 1.0 / contract.SAMPLE_RATE_HZ
 
 
-def stand_in(procs: Processes, env: dict[str, str], *params: str,
-             ready: bool = False) -> subprocess.Popen[str]:  # fmt: skip
+def stand_in(
+    procs: Processes, env: dict[str, str], *params: str, ready: bool = False
+) -> subprocess.Popen[str]:
     """Start the hardware stand-in (free-running simulated bench) by hand, as an operator would
     start a driver; with ``ready``, return once it has logged its start (it is publishing)."""
     args = [str(BIN / "vbench-sim-bench"), "--ros-args", "-p", "mode:=free_running"]
@@ -46,13 +47,37 @@ def stand_in(procs: Processes, env: dict[str, str], *params: str,
     return proc
 
 
-def hw_run(procs: Processes, env: dict[str, str], out: Path, name: str, duration_s: float,
-           *extra: str) -> subprocess.Popen[str]:  # fmt: skip
+def hw_run(
+    procs: Processes, env: dict[str, str], out: Path, name: str, duration_s: float, *extra: str
+) -> subprocess.Popen[str]:
     """Start ``vbench run --hardware --realtime`` on the test's domain (class D, 10 km/h)."""
-    return procs.start([vbench_exe(), "run", "--hardware", "--realtime", "--domain-id",
-                        env["ROS_DOMAIN_ID"], "--suspension", "hp_original", "--road", "D",
-                        "--speed-kmh", "10", "--duration-s", str(duration_s), "--seed", "1",
-                        "--out", str(out), "--name", name, "--json", *extra], env)  # fmt: skip
+    return procs.start(
+        [
+            vbench_exe(),
+            "run",
+            "--hardware",
+            "--realtime",
+            "--domain-id",
+            env["ROS_DOMAIN_ID"],
+            "--suspension",
+            "hp_original",
+            "--road",
+            "D",
+            "--speed-kmh",
+            "10",
+            "--duration-s",
+            str(duration_s),
+            "--seed",
+            "1",
+            "--out",
+            str(out),
+            "--name",
+            name,
+            "--json",
+            *extra,
+        ],
+        env,
+    )
 
 
 def child_pid(parent: int, exe: str, timeout_s: float = 60.0) -> int:
@@ -73,11 +98,22 @@ def child_pid(parent: int, exe: str, timeout_s: float = 60.0) -> int:
     raise AssertionError(f"no child {exe} of {parent}")
 
 
-def actor(procs: Processes, env: dict[str, str], out: Path, after: int,
-          *action: str) -> subprocess.Popen[str]:  # fmt: skip
+def actor(
+    procs: Processes, env: dict[str, str], out: Path, after: int, *action: str
+) -> subprocess.Popen[str]:
     """Start tests/hw_actor.py: after ``after`` setpoints it does ``action``."""
-    return procs.start([sys.executable, str(REPO / "tests/hw_actor.py"), "--after", str(after),
-                        "--out", str(out), *action], env)  # fmt: skip
+    return procs.start(
+        [
+            sys.executable,
+            str(REPO / "tests/hw_actor.py"),
+            "--after",
+            str(after),
+            "--out",
+            str(out),
+            *action,
+        ],
+        env,
+    )
 
 
 def statuses(bag: Path, node: str) -> list[tuple[int, dict[str, str]]]:
@@ -94,8 +130,9 @@ def statuses(bag: Path, node: str) -> list[tuple[int, dict[str, str]]]:
     return out
 
 
-def finish(p: subprocess.Popen[str], act: subprocess.Popen[str] | None = None,
-           timeout: float = 300) -> tuple[int, dict]:  # fmt: skip
+def finish(
+    p: subprocess.Popen[str], act: subprocess.Popen[str] | None = None, timeout: float = 300
+) -> tuple[int, dict]:
     """Wait for the run (and the actor, which must have acted); (exit code, summary)."""
     out, err = p.communicate(timeout=timeout)
     try:
@@ -110,9 +147,14 @@ def finish(p: subprocess.Popen[str], act: subprocess.Popen[str] | None = None,
     return p.returncode, s
 
 
-def run_to_action(procs: Processes, env: dict[str, str], out: Path, name: str,
-                  action: Callable[[subprocess.Popen[str]], tuple[str, ...]],
-                  attempts: int = 3) -> tuple[int, dict, dict, Path]:  # fmt: skip
+def run_to_action(
+    procs: Processes,
+    env: dict[str, str],
+    out: Path,
+    name: str,
+    action: Callable[[subprocess.Popen[str]], tuple[str, ...]],
+    attempts: int = 3,
+) -> tuple[int, dict, dict, Path]:
     """A 12 s hardware run with the actor doing ``action(run)`` 8 s into the road: (exit code,
     summary, the actor's record, the bag). The scenario needs a run that reaches the action: a
     run that tripped before it (a loaded host's genuine stall, which the supervisor must trip
@@ -175,8 +217,9 @@ def test_hardware_run_is_complete_and_equals_the_offline_simulation(
     from vbench_physics.vehicle import load_actuator, load_vehicle
 
     stand_in(procs, ros_env)
-    busy = procs.start([sys.executable, "-c", "import time\nt=time.time()\n"
-                        "while time.time()-t<300: pass"], ros_env)  # fmt: skip
+    busy = procs.start(
+        [sys.executable, "-c", "import time\nt=time.time()\nwhile time.time()-t<300: pass"], ros_env
+    )
     rc, s = finish(hw_run(procs, ros_env, tmp_path, "hw", 26))
     busy.kill()
     assert rc == 0 and s["outcome"] == "completed" and s["clean"], s
@@ -192,9 +235,13 @@ def test_hardware_run_is_complete_and_equals_the_offline_simulation(
     assert sp_t.size == 30_000 and np.all(np.diff(sp_t) == MS)
     with AnyReader([tmp_path / "hw"]) as rd:  # an independent reader: uniform Imu stamps
         conns = [c for c in rd.connections if c.topic == contract.ACCELEROMETER.name]
-        imu_t = np.array([rd.deserialize(raw, c.msgtype).header.stamp.sec * 10**9
-                          + rd.deserialize(raw, c.msgtype).header.stamp.nanosec
-                          for c, _, raw in rd.messages(connections=conns)])  # fmt: skip
+        imu_t = np.array(
+            [
+                rd.deserialize(raw, c.msgtype).header.stamp.sec * 10**9
+                + rd.deserialize(raw, c.msgtype).header.stamp.nanosec
+                for c, _, raw in rd.messages(connections=conns)
+            ]
+        )
     assert np.all(np.diff(imu_t) == MS) and imu_t[0] < sp_t[0] and imu_t[-1] > sp_t[-1]
     for topic in (contract.ACTUATOR_FEEDBACK, contract.ACCELEROMETER, contract.DISPLACEMENT):
         t = bag.stamps[topic.name]
@@ -277,14 +324,20 @@ def test_supervisor_stalled_mid_run_trips_on_its_own_lateness_not_a_sensor(
     The summary gives how late, at least the part of the stall the test can vouch for."""
     stand_in(procs, ros_env)
     rc, s, acted, bag_path = run_to_action(
-        procs, ros_env, tmp_path, "sup",
-        lambda run: ("stop", str(child_pid(run.pid, "vbench-supervisor")), "0.8"))  # fmt: skip
+        procs,
+        ros_env,
+        tmp_path,
+        "sup",
+        lambda run: ("stop", str(child_pid(run.pid, "vbench-supervisor")), "0.8"),
+    )
     assert acted["state"] == "run", acted
     assert rc == 4 and "sample taken" in s["outcome_reason"], s
     assert "behind the setpoints" not in s["outcome_reason"], s
     late = float(s["outcome_reason"].split("sample taken ")[1].split(" s late")[0])
-    print(f"supervisor stalled 0.8 s: tripped on a sample {late:.3f} s late; most "
-          f"{s['sensor_late_max_s']:.3f} s")  # fmt: skip
+    print(
+        f"supervisor stalled 0.8 s: tripped on a sample {late:.3f} s late; most "
+        f"{s['sensor_late_max_s']:.3f} s"
+    )
     assert 0.5 < late <= s["sensor_late_max_s"], s
     assert_tapered_smoothly(bag_path)
 
@@ -340,8 +393,9 @@ def test_second_publisher_on_the_setpoint_topic_trips_and_is_named(
     assert rc == 5 and "rogue_commander" in s["outcome_reason"], s
     assert_tapered_smoothly(tmp_path / "rogue")
     started = json.loads((tmp_path / "actor.json").read_text())["action_ns"]
-    trip = next(t for t, kv in statuses(tmp_path / "rogue", "vbench_supervisor")
-                if kv.get("tripped"))  # fmt: skip
+    trip = next(
+        t for t, kv in statuses(tmp_path / "rogue", "vbench_supervisor") if kv.get("tripped")
+    )
     print(f"rogue publisher: trip {(trip - started) * 1e-6:.0f} ms after it started (wall)")
     from vbench_bag.reader import load
 
@@ -352,8 +406,13 @@ def test_second_publisher_on_the_setpoint_topic_trips_and_is_named(
     assert math.isfinite(s["rms_accel_mps2"]) and sum(s["findings"][sp].values()) == foreign, s
     if stamps == "zero":
         assert s["findings"][sp] == {"outside": int(np.count_nonzero(sp_t == 0))}, s
-    r = subprocess.run([vbench_exe(), "compare", str(tmp_path / "rogue")], capture_output=True,
-                       text=True, cwd=REPO, timeout=300)  # fmt: skip
+    r = subprocess.run(
+        [vbench_exe(), "compare", str(tmp_path / "rogue")],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=300,
+    )
     assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr
     assert r.stderr.startswith(f"warning: '{tmp_path / 'rogue'}': not used: {sp} "), r.stderr
     assert len(r.stderr.splitlines()) == 1 and r.stdout.startswith("metric"), r
@@ -391,16 +450,20 @@ def test_limit_trip_and_estop_in_real_time_taper_at_the_driver(
         d_t = bag.stamps[contract.DISPLACEMENT.name]
         d = bag.fields[contract.DISPLACEMENT.name]["position"][:, 0]
         t_off = int(d_t[np.nonzero(np.abs(d - 0.125) > 0.006)[0][0]])
-        print(f"limit: first taper sample {(taper - t_off) * 1e-6:.1f} ms after the offending "
-              "sample (bench clock)")  # fmt: skip
+        print(
+            f"limit: first taper sample {(taper - t_off) * 1e-6:.1f} ms after the offending "
+            "sample (bench clock)"
+        )
         assert taper > t_off  # both on the bench's clock
     else:
         # the press is on this host's wall clock, the taper on the stand-in's sample clock,
         # which falls behind the wall when a loaded host stalls it: compare wall with wall
         press = json.loads((tmp_path / "a.json").read_text())["action_ns"]
         got = int(next(kv["estop_wall_ns"] for kv in bench if kv.get("estop_wall_ns")))
-        print(f"estop: reached the stand-in {(got - press) * 1e-6:.1f} ms after the press "
-              "(wall clock); it tapers from its next sample")  # fmt: skip
+        print(
+            f"estop: reached the stand-in {(got - press) * 1e-6:.1f} ms after the press "
+            "(wall clock); it tapers from its next sample"
+        )
         # it tapered for the e-stop (later statuses may show it re-armed by the road's own
         # taper ending at neutral)
         assert any(kv.get("buffer_reason") == "e-stop" for kv in bench) and got > press

@@ -22,8 +22,7 @@ pytestmark = pytest.mark.ros
 def _child(parent: int, name: str, timeout: float = 120.0) -> int:
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
-        r = subprocess.run(["pgrep", "-P", str(parent), "-f", name], capture_output=True,
-                           text=True)  # fmt: skip
+        r = subprocess.run(["pgrep", "-P", str(parent), "-f", name], capture_output=True, text=True)
         if r.stdout.strip():
             return int(r.stdout.split()[0])
         time.sleep(0.1)
@@ -33,15 +32,50 @@ def _child(parent: int, name: str, timeout: float = 120.0) -> int:
 def test_bench_killed_mid_run_is_incomplete_exit_5(
     procs: Processes, ros_env: dict[str, str], tmp_path: Path
 ) -> None:
-    run = procs.start([vbench_exe(), "run", "--suspension", "hp_original", "--road", "D",
-                       "--speed-kmh", "15", "--highpass-hz", "0.1", "--duration-s", "40",
-                       "--seed", "1", "--out", str(tmp_path), "--name", "lost", "--json"],
-                      ros_env)  # fmt: skip
+    run = procs.start(
+        [
+            vbench_exe(),
+            "run",
+            "--suspension",
+            "hp_original",
+            "--road",
+            "D",
+            "--speed-kmh",
+            "15",
+            "--highpass-hz",
+            "0.1",
+            "--duration-s",
+            "40",
+            "--seed",
+            "1",
+            "--out",
+            str(tmp_path),
+            "--name",
+            "lost",
+            "--json",
+        ],
+        ros_env,
+    )
     bench = _child(run.pid, "vbench-sim-bench")
-    probe = procs.start([sys.executable, str(REPO / "tests/ros_probe.py"), "--topic",
-                         f"{contract.ACTUATOR_FEEDBACK.name}:joint", "--expect", "1000000",
-                         "--out", str(tmp_path / "probe.npz"), "--kill-pid", str(bench),
-                         "--kill-at", "5000", "--idle-timeout", "3"], ros_env)  # fmt: skip
+    probe = procs.start(
+        [
+            sys.executable,
+            str(REPO / "tests/ros_probe.py"),
+            "--topic",
+            f"{contract.ACTUATOR_FEEDBACK.name}:joint",
+            "--expect",
+            "1000000",
+            "--out",
+            str(tmp_path / "probe.npz"),
+            "--kill-pid",
+            str(bench),
+            "--kill-at",
+            "5000",
+            "--idle-timeout",
+            "3",
+        ],
+        ros_env,
+    )
     out, err = run.communicate(timeout=300)
     probe.communicate(timeout=60)
     assert int(np.load(tmp_path / "probe.npz")["recorded_at_kill"]) >= 5000  # it was killed

@@ -23,14 +23,36 @@ def test_replay_without_a_flag_puts_nothing_on_the_actuator_setpoint_topic(
     procs: Processes, ros_env: dict[str, str], tmp_path
 ) -> None:
     out = tmp_path / "p.npz"
-    probe = procs.start([sys.executable, str(REPO / "tests/replay_probe.py"),
-                         f"--topic={contract.REPLAY_SETPOINT}:{JS}:12000",
-                         f"--topic={contract.ACTUATOR_SETPOINT.name}:{JS}:1",
-                         "--idle-timeout", "3", "--out", str(out)], ros_env)  # fmt: skip
-    r = subprocess.run([vbench_exe(), "replay", str(REFERENCE), "--topics",
-                        contract.ACTUATOR_SETPOINT.name, "--wait-subscribers", "1"],
-                       env=ros_env, capture_output=True, text=True, cwd=REPO,
-                       stdin=subprocess.DEVNULL, timeout=120)  # fmt: skip
+    probe = procs.start(
+        [
+            sys.executable,
+            str(REPO / "tests/replay_probe.py"),
+            f"--topic={contract.REPLAY_SETPOINT}:{JS}:12000",
+            f"--topic={contract.ACTUATOR_SETPOINT.name}:{JS}:1",
+            "--idle-timeout",
+            "3",
+            "--out",
+            str(out),
+        ],
+        ros_env,
+    )
+    r = subprocess.run(
+        [
+            vbench_exe(),
+            "replay",
+            str(REFERENCE),
+            "--topics",
+            contract.ACTUATOR_SETPOINT.name,
+            "--wait-subscribers",
+            "1",
+        ],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        stdin=subprocess.DEVNULL,
+        timeout=120,
+    )
     assert r.returncode == 0, r.stderr[-2000:]
     s = json.loads([ln for ln in r.stdout.splitlines() if ln.startswith("{")][-1])
     n = s["published"][contract.REPLAY_SETPOINT]
@@ -45,9 +67,15 @@ def test_to_actuator_is_refused_while_a_bench_publishes_feedback(
     procs: Processes, ros_env: dict[str, str]
 ) -> None:
     stand_in(procs, ros_env, ready=True)
-    r = subprocess.run([vbench_exe(), "replay", str(REFERENCE), "--to-actuator",
-                        "--duration-s", "1"], env=ros_env, capture_output=True, text=True,
-                       cwd=REPO, stdin=subprocess.DEVNULL, timeout=120)  # fmt: skip
+    r = subprocess.run(
+        [vbench_exe(), "replay", str(REFERENCE), "--to-actuator", "--duration-s", "1"],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        stdin=subprocess.DEVNULL,
+        timeout=120,
+    )
     lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
     assert r.returncode == 2 and len(lines) == 1, r.stderr
     assert "refusing --to-actuator" in lines[0] and "/vbench_sim_bench" in lines[0]

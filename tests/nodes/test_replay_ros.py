@@ -58,22 +58,39 @@ def _rows(rng: np.random.Generator) -> list[tuple[str, bytes, int, int]]:
         w = 0.01 * math.sin(2 * math.pi * 1.5 * k / FS_HZ)
         lat = rng.integers(50_000, 600_000, size=4)  # receive latency (ns)
         rows += [
-            (contract.ACTUATOR_SETPOINT.name, setpoint.encode(sec, nsec, (w,), (0.0,)),
-             stamp + int(lat[0]) // 4, stamp),
-            (contract.ACTUATOR_FEEDBACK.name, feedback.encode(sec, nsec, (w,), (0.0,), (1e3,)),
-             stamp + 200_000 + int(lat[1]), stamp),
-            (contract.ACCELEROMETER.name, imu.encode(sec, nsec, [0.0] * 34 + [0.0, 0.0, w]),
-             stamp + 200_000 + int(lat[2]), stamp),
-            (contract.DISPLACEMENT.name, disp.encode(sec, nsec, (0.1 + w, 0.05), (), (0.0, 0.0)),
-             stamp + 200_000 + int(lat[3]), stamp),
-        ]  # fmt: skip
+            (
+                contract.ACTUATOR_SETPOINT.name,
+                setpoint.encode(sec, nsec, (w,), (0.0,)),
+                stamp + int(lat[0]) // 4,
+                stamp,
+            ),
+            (
+                contract.ACTUATOR_FEEDBACK.name,
+                feedback.encode(sec, nsec, (w,), (0.0,), (1e3,)),
+                stamp + 200_000 + int(lat[1]),
+                stamp,
+            ),
+            (
+                contract.ACCELEROMETER.name,
+                imu.encode(sec, nsec, [0.0] * 34 + [0.0, 0.0, w]),
+                stamp + 200_000 + int(lat[2]),
+                stamp,
+            ),
+            (
+                contract.DISPLACEMENT.name,
+                disp.encode(sec, nsec, (0.1 + w, 0.05), (), (0.0, 0.0)),
+                stamp + 200_000 + int(lat[3]),
+                stamp,
+            ),
+        ]
         if k % contract.SAFETY_ACK_EVERY == 0:
             msg = received(Time(sec=sec, nanosec=nsec))
             rows.append((contract.SAFETY_CHECKED.name, msg, stamp + 850_000, stamp))
         if k % 100 == 50:  # each node's status on its own topic, as recorded
             for i, (node, topic) in enumerate(contract.STATUS_BY_NODE.items()):
-                st = DiagnosticStatus(name=node, message="run",
-                                      values=[KeyValue(key="sample", value=str(k))])  # fmt: skip
+                st = DiagnosticStatus(
+                    name=node, message="run", values=[KeyValue(key="sample", value=str(k))]
+                )
                 msg = received(DiagnosticArray(status=[st]))
                 rows.append((topic.name, msg, stamp + 900_000 + i * 1_000, stamp))
     rows.sort(key=lambda r: r[2])
@@ -109,8 +126,9 @@ def _messages(bag: Path) -> dict[str, list[tuple[int, bytes]]]:
 def _replay(procs: Processes, env: dict[str, str], *args: str) -> subprocess.Popen[str]:
     # on the live topic names (no bench on the test's domain):
     # tests/nodes/test_replay_authority_ros.py covers the default replay namespace for setpoints
-    return procs.start([vbench_exe(), "replay", "--to-actuator", *args], env,
-                       stdin=subprocess.DEVNULL)  # fmt: skip
+    return procs.start(
+        [vbench_exe(), "replay", "--to-actuator", *args], env, stdin=subprocess.DEVNULL
+    )
 
 
 def _probe(procs: Processes, env: dict[str, str], out: Path, topics: dict[str, int]):
@@ -162,8 +180,17 @@ def test_replay_at_rate_1_loses_and_reorders_nothing(
     msgs = _messages(source_bag)
     names = [t.name for t in STREAMS]
     probe = _probe(procs, ros_env, tmp_path / "p.npz", {n: len(msgs[n]) for n in names})
-    rp = _replay(procs, ros_env, str(source_bag), "--rate", "1", "--topics", *names,
-                 "--wait-subscribers", "1")  # fmt: skip
+    rp = _replay(
+        procs,
+        ros_env,
+        str(source_bag),
+        "--rate",
+        "1",
+        "--topics",
+        *names,
+        "--wait-subscribers",
+        "1",
+    )
     rc, out, err = _finish(rp)
     assert rc == 0, err[-2000:]
     assert _finish(probe)[0] == 0
@@ -194,8 +221,10 @@ def test_replay_at_rate_5_loses_nothing(
     got = np.load(tmp_path / "p.npz")
     received = {n: int(got[f"t{i}_recv_ns"].size) for i, n in enumerate(counts)}
     recorded_s = max(m[-1][0] for m in msgs.values()) - min(m[0][0] for m in msgs.values())
-    print(f"\nrate 5: received {received}; played {s['duration_s']:.3f} s for "
-          f"{recorded_s * 1e-9:.3f} s of bag (late max {s['late_max_ms']} ms)")  # fmt: skip
+    print(
+        f"\nrate 5: received {received}; played {s['duration_s']:.3f} s for "
+        f"{recorded_s * 1e-9:.3f} s of bag (late max {s['late_max_ms']} ms)"
+    )
     assert received == counts
 
 
@@ -227,8 +256,12 @@ def test_rerecording_a_replay_gives_the_same_messages(
 
             ours = [d for d in have if d in set(want)]
             assert ours == want
-            extra = Counter(st.name for d in have if d not in set(want)
-                            for st in deserialize_message(d, DiagnosticArray).status)  # fmt: skip
+            extra = Counter(
+                st.name
+                for d in have
+                if d not in set(want)
+                for st in deserialize_message(d, DiagnosticArray).status
+            )
             own = {contract.RECORDER_NODE} if topic == contract.STATUS_RECORDER.name else set()
             assert set(extra) == own, topic  # the recorder's, on its topic only
         else:
@@ -254,16 +287,28 @@ def test_bad_input_is_one_line_and_exit_2(
     raw = next(source_bag.glob("*.mcap")).read_bytes()
     (tmp_path / "cut.mcap").write_bytes(raw[: len(raw) // 2])  # a recorder killed mid-run
     argv = [a.format(tmp=tmp_path, bag=source_bag) for a in args]
-    r = subprocess.run([vbench_exe(), "replay", *argv], env=ros_env, capture_output=True,
-                       text=True, timeout=120, stdin=subprocess.DEVNULL)  # fmt: skip
+    r = subprocess.run(
+        [vbench_exe(), "replay", *argv],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        stdin=subprocess.DEVNULL,
+    )
     lines = r.stderr.strip().splitlines()
     assert r.returncode == 2 and len(lines) == 1 and needle in lines[0], r.stderr
     assert r.stdout == ""
 
 
 def test_node_without_a_bag_parameter_is_one_line_and_exit_2(ros_env: dict[str, str]) -> None:
-    r = subprocess.run([str(BIN / "vbench-replay")], env=ros_env, capture_output=True,
-                       text=True, timeout=120, stdin=subprocess.DEVNULL)  # fmt: skip
+    r = subprocess.run(
+        [str(BIN / "vbench-replay")],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        stdin=subprocess.DEVNULL,
+    )
     lines = r.stderr.strip().splitlines()
     assert r.returncode == 2 and len(lines) == 1 and "'bag'" in lines[0], r.stderr
 
@@ -277,8 +322,18 @@ def test_estop_is_replayed_only_when_named(
     status = contract.STATUS_BENCH.name
     want = {contract.ESTOP.name: 1, status: len(msgs[status])}
     probe = _probe(procs, ros_env, tmp_path / "p.npz", want | {"/clock": 0})
-    rp = _replay(procs, ros_env, str(source_bag), "--rate", "10", "--topics", *want,
-                 "--wait-subscribers", "1", "--clock")  # fmt: skip
+    rp = _replay(
+        procs,
+        ros_env,
+        str(source_bag),
+        "--rate",
+        "10",
+        "--topics",
+        *want,
+        "--wait-subscribers",
+        "1",
+        "--clock",
+    )
     rc, out, err = _finish(rp)
     assert rc == 0, err[-2000:]
     assert _finish(probe)[0] == 0
@@ -347,10 +402,23 @@ def test_pacer_scales_by_rate_and_skips_paused_time() -> None:
 def test_no_subscriber_within_the_timeout_exits_2(
     source_bag: Path, ros_env: dict[str, str]
 ) -> None:
-    args = [str(source_bag), "--topics", contract.STATUS_BENCH.name, "--wait-subscribers", "1",
-            "--wait-timeout-s", "1"]  # fmt: skip
-    r = subprocess.run([vbench_exe(), "replay", *args], env=ros_env, capture_output=True,
-                       text=True, timeout=120, stdin=subprocess.DEVNULL)  # fmt: skip
+    args = [
+        str(source_bag),
+        "--topics",
+        contract.STATUS_BENCH.name,
+        "--wait-subscribers",
+        "1",
+        "--wait-timeout-s",
+        "1",
+    ]
+    r = subprocess.run(
+        [vbench_exe(), "replay", *args],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        stdin=subprocess.DEVNULL,
+    )
     last = r.stderr.strip().splitlines()[-1]
     assert r.returncode == 2
     assert f"fewer than 1 subscriber(s) on {contract.STATUS_BENCH.name}" in last

@@ -37,15 +37,39 @@ def test_live_bridge_logs_decimated_recorded_values(
     ros_env: dict[str, str], tmp_path: Path
 ) -> None:
     rrd = tmp_path / "live.rrd"
-    r = subprocess.run([vbench_exe(), "run", "--suspension", "hp_original", "--road", "D",
-                        "--speed-kmh", "15", "--highpass-hz", "0.1", "--duration-s", "6",
-                        "--out", str(tmp_path), "--name", "live", "--rerun-save", str(rrd),
-                        "--json"], env=ros_env, capture_output=True, text=True, cwd=REPO,
-                       timeout=300)  # fmt: skip
+    r = subprocess.run(
+        [
+            vbench_exe(),
+            "run",
+            "--suspension",
+            "hp_original",
+            "--road",
+            "D",
+            "--speed-kmh",
+            "15",
+            "--highpass-hz",
+            "0.1",
+            "--duration-s",
+            "6",
+            "--out",
+            str(tmp_path),
+            "--name",
+            "live",
+            "--rerun-save",
+            str(rrd),
+            "--json",
+        ],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=300,
+    )
     assert r.returncode == 0, r.stderr[-2000:]
     s = json.loads(r.stdout)
-    assert s["clean"] and all(v == 10_000 for k, v in s["counts"].items()
-                              if k in {t.name for t in contract.TOPICS[:4]})  # fmt: skip
+    assert s["clean"] and all(
+        v == 10_000 for k, v in s["counts"].items() if k in {t.name for t in contract.TOPICS[:4]}
+    )
     series = _series(rrd)
     assert {f"/runs/hp_original/{q}" for q, _ in QUANTITIES} <= set(series)
     bag = load(tmp_path / "live")
@@ -60,8 +84,29 @@ def test_live_bridge_logs_decimated_recorded_values(
     st = bag.stamps[contract.ACCELEROMETER.name]
     np.testing.assert_array_equal(xa, acc[np.searchsorted(st - sp[0], ta)])
     assert s["rerun_logged"]["road"] == t.size
-    again = subprocess.run([vbench_exe(), "run", "--suspension", "hp_original", "--road", "D",
-                            "--speed-kmh", "15", "--duration-s", "6", "--highpass-hz", "0.1",
-                            "--out", str(tmp_path), "--rerun-save", str(rrd)], env=ros_env,
-                           capture_output=True, text=True, cwd=REPO, timeout=120)  # fmt: skip
+    again = subprocess.run(
+        [
+            vbench_exe(),
+            "run",
+            "--suspension",
+            "hp_original",
+            "--road",
+            "D",
+            "--speed-kmh",
+            "15",
+            "--duration-s",
+            "6",
+            "--highpass-hz",
+            "0.1",
+            "--out",
+            str(tmp_path),
+            "--rerun-save",
+            str(rrd),
+        ],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=120,
+    )
     assert again.returncode == 2 and "refusing to overwrite" in again.stderr

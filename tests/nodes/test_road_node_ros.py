@@ -180,19 +180,45 @@ def test_the_first_sample_waits_for_the_bench_streams_readers(
     streams have matched that many readers (the bench's status says so, writer side): one
     reader here (the probe, on all three), so asking for 2 times out (exit 2, nothing sent),
     asking for 1 plays the run, and every feedback sample reaches the probe from the first."""
-    procs.start([str(BIN / "vbench-sim-bench"), "--ros-args", "--params-file",
-                 str(REPO / "ros_ws/params/sim_bench.yaml")], ros_env)  # fmt: skip
-    feedback = ["--topic", "/vbench/actuator/feedback:joint", "--topic",
-                "/vbench/sensors/accel:imu", "--topic", "/vbench/sensors/displacement:joint"]
-    common = {"duration_s": 2.0, "ramp_in_s": 0.5, "ramp_out_s": 0.5, "wait_bench": True,
-              "min_subscribers": 2}  # fmt: skip
+    procs.start(
+        [
+            str(BIN / "vbench-sim-bench"),
+            "--ros-args",
+            "--params-file",
+            str(REPO / "ros_ws/params/sim_bench.yaml"),
+        ],
+        ros_env,
+    )
+    feedback = [
+        "--topic",
+        "/vbench/actuator/feedback:joint",
+        "--topic",
+        "/vbench/sensors/accel:imu",
+        "--topic",
+        "/vbench/sensors/displacement:joint",
+    ]
+    common = {
+        "duration_s": 2.0,
+        "ramp_in_s": 0.5,
+        "ramp_out_s": 0.5,
+        "wait_bench": True,
+        "min_subscribers": 2,
+    }
     # nothing is sent, so the probe gives up 12 s after its start (not its default 60 s)
-    rc, err, data = run_node(procs, ros_env, tmp_path, 3000, [*feedback, "--start-timeout", "12"],
-                             subscriber_timeout_s=6.0, bench_stream_subscribers=2,
-                             **common)  # fmt: skip
+    rc, err, data = run_node(
+        procs,
+        ros_env,
+        tmp_path,
+        3000,
+        [*feedback, "--start-timeout", "12"],
+        subscriber_timeout_s=6.0,
+        bench_stream_subscribers=2,
+        **common,
+    )
     assert rc == 2 and "no subscriber" in err and int(data["received"]) == 0, err[-1000:]
-    rc, err, data = run_node(procs, ros_env, tmp_path, 3000, feedback,
-                             bench_stream_subscribers=1, **common)  # fmt: skip
+    rc, err, data = run_node(
+        procs, ros_env, tmp_path, 3000, feedback, bench_stream_subscribers=1, **common
+    )
     assert rc == 0, err[-2000:]
     fb = np.load(tmp_path / "probe.npz")["t1_stamps"]
     assert int(data["received"]) == fb.size == 3000  # 0.5 + 2 + 0.5 s at 1 kHz

@@ -13,27 +13,50 @@ from tests.conftest import REPO, vbench_exe
 from vbench_cli.run import configure_network
 from vbench_core.errors import ConfigError
 
-RUN = ["run", "--suspension", "hp_original", "--road", "D", "--speed-kmh", "10",
-       "--duration-s", "5"]  # fmt: skip
+RUN = [
+    "run",
+    "--suspension",
+    "hp_original",
+    "--road",
+    "D",
+    "--speed-kmh",
+    "10",
+    "--duration-s",
+    "5",
+]
 
 
 def _ns(**kw: object) -> argparse.Namespace:
-    base = {"hardware": False, "realtime": False, "flow_window": None, "network": False,
-            "domain_id": None}  # fmt: skip
+    base = {
+        "hardware": False,
+        "realtime": False,
+        "flow_window": None,
+        "network": False,
+        "domain_id": None,
+    }
     return argparse.Namespace(**{**base, **kw})
 
 
-@pytest.mark.parametrize(("extra", "needle"), [
-    (["--hardware"], "--realtime"),
-    (["--hardware", "--realtime", "--flow-window", "4", "--domain-id", "7"], "--flow-window"),
-    (["--hardware", "--realtime"], "explicit ROS domain"),
-    (["--hardware", "--realtime", "--domain-id", "7", "--network"], "--network"),
-    (["--domain-id", "400"], "0..232"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("extra", "needle"),
+    [
+        (["--hardware"], "--realtime"),
+        (["--hardware", "--realtime", "--flow-window", "4", "--domain-id", "7"], "--flow-window"),
+        (["--hardware", "--realtime"], "explicit ROS domain"),
+        (["--hardware", "--realtime", "--domain-id", "7", "--network"], "--network"),
+        (["--domain-id", "400"], "0..232"),
+    ],
+)
 def test_refused_before_anything_starts(tmp_path, extra: list[str], needle: str) -> None:
     env = {k: v for k, v in os.environ.items() if k != "ROS_DOMAIN_ID"}
-    r = subprocess.run([vbench_exe(), *RUN, "--out", str(tmp_path), *extra], env=env,
-                       capture_output=True, text=True, cwd=REPO, timeout=60)  # fmt: skip
+    r = subprocess.run(
+        [vbench_exe(), *RUN, "--out", str(tmp_path), *extra],
+        env=env,
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=60,
+    )
     lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
     assert r.returncode == 2 and len(lines) == 1 and needle in lines[0], r.stderr
     assert not list(tmp_path.iterdir())  # no bag, no folder content

@@ -39,13 +39,22 @@ def _shm(domain: int) -> set[str]:
 
 
 def _run(env: dict[str, str], *args: str, timeout: float = 600) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([vbench_exe(), "run", *args], env=env, capture_output=True, text=True,
-                          timeout=timeout, cwd=REPO)  # fmt: skip
+    return subprocess.run(
+        [vbench_exe(), "run", *args],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        cwd=REPO,
+    )
 
 
 def _vbench_procs() -> list[str]:
-    out = subprocess.run(["pgrep", "-af", "vbench-(road|sim-bench|recorder|supervisor)"],
-                         capture_output=True, text=True)  # fmt: skip
+    out = subprocess.run(
+        ["pgrep", "-af", "vbench-(road|sim-bench|recorder|supervisor)"],
+        capture_output=True,
+        text=True,
+    )
     # this checkout's only: other checkouts run their own ROS tests on this machine
     return [ln for ln in out.stdout.splitlines() if "pgrep" not in ln and str(BIN) in ln]
 
@@ -55,14 +64,31 @@ def test_accelerated_run_is_complete_and_opens_in_rosbags_and_rerun(
     ros_env: dict[str, str], tmp_path: Path
 ) -> None:
     shm_before = _shm(int(ros_env["ROS_DOMAIN_ID"]))
-    r = _run(ros_env, "--suspension", "hp_optimised", *ROAD, "--duration-s", "20", "--seed",
-             "3", "--out", str(tmp_path), "--name", "acc", "--json")  # fmt: skip
+    r = _run(
+        ros_env,
+        "--suspension",
+        "hp_optimised",
+        *ROAD,
+        "--duration-s",
+        "20",
+        "--seed",
+        "3",
+        "--out",
+        str(tmp_path),
+        "--name",
+        "acc",
+        "--json",
+    )
     assert r.returncode == 0, r.stderr[-2000:]
     s = json.loads(r.stdout)
     n = 24_000
     assert s["outcome"] == "completed" and s["clean"]
-    for topic in ("/vbench/actuator/setpoint", "/vbench/actuator/feedback",
-                  "/vbench/sensors/accel", "/vbench/sensors/displacement"):  # fmt: skip
+    for topic in (
+        "/vbench/actuator/setpoint",
+        "/vbench/actuator/feedback",
+        "/vbench/sensors/accel",
+        "/vbench/sensors/displacement",
+    ):
         assert s["topics"][topic]["received"] == n and s["topics"][topic]["gaps"] == 0
         assert s["published"][topic] == n
     bag = tmp_path / "acc"
@@ -72,8 +98,10 @@ def test_accelerated_run_is_complete_and_opens_in_rosbags_and_rerun(
     from mcap.reader import make_reader
 
     with open(bag / "acc_0.mcap", "rb") as fh:
-        first = next(m.log_time for _, _, m in make_reader(fh).iter_messages(
-            topics=[contract.ACCELEROMETER.name]))  # fmt: skip
+        first = next(
+            m.log_time
+            for _, _, m in make_reader(fh).iter_messages(topics=[contract.ACCELEROMETER.name])
+        )
     startup_s = (first - int(meta["custom_data"]["start_ns"])) * 1e-9
     # reported, not asserted: tests do not assert wall-clock time
     print(f"startup to the first recorded sample: {startup_s:.2f} s")
@@ -81,8 +109,13 @@ def test_accelerated_run_is_complete_and_opens_in_rosbags_and_rerun(
     assert "bore_diameter_m: 0.080" in meta["custom_data"]["suspension_yaml"]
     # the nodes' logs are kept with the bag, and nothing else is left beside it
     logs = bag / "logs"
-    assert {p.name for p in logs.iterdir()} >= {"recorder.log", "supervisor.log", "bench.log",
-                                                "road.log", "published.json"}  # fmt: skip
+    assert {p.name for p in logs.iterdir()} >= {
+        "recorder.log",
+        "supervisor.log",
+        "bench.log",
+        "road.log",
+        "published.json",
+    }
     assert f"{n} samples (2000 ramp-in" in (logs / "road.log").read_text()
     assert json.loads((logs / "published.json").read_text())["vbench_road"]["sent"] == n
     assert [p.name for p in tmp_path.iterdir()] == ["acc"]
@@ -101,8 +134,16 @@ def test_accelerated_run_is_complete_and_opens_in_rosbags_and_rerun(
     assert counts[contract.ACCELEROMETER.name] == n
     spec = make_spec(road_class="D", speed_kmh=15, duration_s=20, highpass_hz=0.1)
     w, wd, _ = played(generate(spec, 1000, 3), 2.0, 2.0)
-    ref = simulate(load_vehicle(), load_suspension("hp_optimised"), w, wd, 1000,
-                   load_actuator(), load_sensors(), 3)  # fmt: skip
+    ref = simulate(
+        load_vehicle(),
+        load_suspension("hp_optimised"),
+        w,
+        wd,
+        1000,
+        load_actuator(),
+        load_sensors(),
+        3,
+    )
     assert ref.sensors is not None
     np.testing.assert_allclose(accel, ref.sensors.accel_mps2[:, 2], rtol=0, atol=1e-9)
 
@@ -126,11 +167,16 @@ def test_accelerated_run_is_complete_and_opens_in_rosbags_and_rerun(
 
     # Rerun's own converter turns it into plottable scalars
     rrd = tmp_path / "acc.rrd"
-    cv = subprocess.run([str(BIN / "rerun"), "mcap", "convert", str(bag / "acc_0.mcap"), "-o",
-                         str(rrd)], capture_output=True, text=True, timeout=300)  # fmt: skip
+    cv = subprocess.run(
+        [str(BIN / "rerun"), "mcap", "convert", str(bag / "acc_0.mcap"), "-o", str(rrd)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert cv.returncode == 0, cv.stderr[-1000:]
-    pr = subprocess.run([str(BIN / "rerun"), "rrd", "print", str(rrd)], capture_output=True,
-                        text=True, timeout=300)  # fmt: skip
+    pr = subprocess.run(
+        [str(BIN / "rerun"), "rrd", "print", str(rrd)], capture_output=True, text=True, timeout=300
+    )
     for entity in ("/vbench/sensors/accel", "/vbench/sensors/displacement/position"):
         assert any(entity in ln and "Scalars" in ln for ln in pr.stdout.splitlines()), entity
     assert not _vbench_procs()
@@ -141,12 +187,33 @@ def test_run_refuses_an_existing_bag_and_an_infeasible_road(
     ros_env: dict[str, str], tmp_path: Path
 ) -> None:
     (tmp_path / "taken").mkdir()
-    r = _run(ros_env, "--suspension", "hp_original", *ROAD, "--duration-s", "5",
-             "--out", str(tmp_path), "--name", "taken")  # fmt: skip
+    r = _run(
+        ros_env,
+        "--suspension",
+        "hp_original",
+        *ROAD,
+        "--duration-s",
+        "5",
+        "--out",
+        str(tmp_path),
+        "--name",
+        "taken",
+    )
     lines = r.stderr.strip().splitlines()
     assert r.returncode == 2 and len(lines) == 1 and "refusing to overwrite" in lines[0]
-    r = _run(ros_env, "--suspension", "hp_original", "--road", "D", "--speed-kmh", "40",
-             "--duration-s", "5", "--out", str(tmp_path))  # fmt: skip
+    r = _run(
+        ros_env,
+        "--suspension",
+        "hp_original",
+        "--road",
+        "D",
+        "--speed-kmh",
+        "40",
+        "--duration-s",
+        "5",
+        "--out",
+        str(tmp_path),
+    )
     lines = r.stderr.strip().splitlines()
     assert r.returncode == 2 and len(lines) == 1 and "pre-flight refused" in lines[0]
     assert not _vbench_procs()
@@ -176,9 +243,24 @@ def test_limit_trip_ramps_down_smoothly_and_is_recorded(
     limits.update(travel_warn_m=0.010, travel_trip_m=0.020)  # exceeded seconds into the run
     lim = tmp_path / "tight.yaml"
     lim.write_text(yaml.safe_dump(limits))
-    r = _run(ros_env, "--suspension", "hp_original", *ROAD, "--duration-s", "15", "--seed",
-             "1", "--realtime", "--safety", str(lim), "--out", str(tmp_path), "--name", "trip",
-             "--json")  # fmt: skip
+    r = _run(
+        ros_env,
+        "--suspension",
+        "hp_original",
+        *ROAD,
+        "--duration-s",
+        "15",
+        "--seed",
+        "1",
+        "--realtime",
+        "--safety",
+        str(lim),
+        "--out",
+        str(tmp_path),
+        "--name",
+        "trip",
+        "--json",
+    )
     assert r.returncode == 4, r.stderr[-2000:]
     s = json.loads(r.stdout)
     assert s["outcome"] == "tripped" and "suspension travel" in s["outcome_reason"]
@@ -203,12 +285,38 @@ def test_estop_mid_run_ramps_down_within_the_gate(
     the outcome is 'tripped' with cause e-stop."""
     from rosbags.highlevel import AnyReader
 
-    probe = procs.start([sys.executable, str(REPO / "tests/ros_probe.py"), "--topic",
-                         f"{contract.ACTUATOR_SETPOINT.name}:joint", "--expect", "100000",
-                         "--out", str(tmp_path / "probe.npz"), "--estop-after", "6000",
-                         "--idle-timeout", "3"], ros_env)  # fmt: skip
-    r = _run(ros_env, "--suspension", "hp_original", *ROAD, "--duration-s", "12", "--seed", "2",
-             "--out", str(tmp_path), "--name", "estop", "--json")  # fmt: skip
+    probe = procs.start(
+        [
+            sys.executable,
+            str(REPO / "tests/ros_probe.py"),
+            "--topic",
+            f"{contract.ACTUATOR_SETPOINT.name}:joint",
+            "--expect",
+            "100000",
+            "--out",
+            str(tmp_path / "probe.npz"),
+            "--estop-after",
+            "6000",
+            "--idle-timeout",
+            "3",
+        ],
+        ros_env,
+    )
+    r = _run(
+        ros_env,
+        "--suspension",
+        "hp_original",
+        *ROAD,
+        "--duration-s",
+        "12",
+        "--seed",
+        "2",
+        "--out",
+        str(tmp_path),
+        "--name",
+        "estop",
+        "--json",
+    )
     probe.wait(timeout=30)
     assert r.returncode == 4, r.stderr[-2000:]
     s = json.loads(r.stdout)
@@ -252,17 +360,55 @@ def test_sigkill_of_the_recorder_after_n_samples_then_recover(
     n_kill = 4000
     bag = tmp_path / "crash"
     params = str(REPO / "ros_ws/params")
-    rec = procs.start([str(BIN / "vbench-recorder"), "--ros-args", "--params-file",
-                       f"{params}/recorder.yaml", "-p", f"bag:={bag}"], ros_env)  # fmt: skip
-    probe = procs.start([sys.executable, str(REPO / "tests/ros_probe.py"), "--topic",
-                         f"{contract.ACTUATOR_SETPOINT.name}:joint", "--expect", "1000000",
-                         "--out", str(tmp_path / "probe.npz"), "--kill-pid", str(rec.pid),
-                         "--kill-at", str(n_kill), "--idle-timeout", "2"], ros_env)  # fmt: skip
-    procs.start([str(BIN / "vbench-sim-bench"), "--ros-args", "--params-file",
-                 f"{params}/sim_bench.yaml"], ros_env)  # fmt: skip
-    road = procs.start([str(BIN / "vbench-road-node"), "--ros-args", "--params-file",
-                        f"{params}/road_node.yaml", "-p", "duration_s:=60.0", "-p",
-                        "speed_kmh:=15.0", "-p", "min_subscribers:=3"], ros_env)  # fmt: skip
+    rec = procs.start(
+        [
+            str(BIN / "vbench-recorder"),
+            "--ros-args",
+            "--params-file",
+            f"{params}/recorder.yaml",
+            "-p",
+            f"bag:={bag}",
+        ],
+        ros_env,
+    )
+    probe = procs.start(
+        [
+            sys.executable,
+            str(REPO / "tests/ros_probe.py"),
+            "--topic",
+            f"{contract.ACTUATOR_SETPOINT.name}:joint",
+            "--expect",
+            "1000000",
+            "--out",
+            str(tmp_path / "probe.npz"),
+            "--kill-pid",
+            str(rec.pid),
+            "--kill-at",
+            str(n_kill),
+            "--idle-timeout",
+            "2",
+        ],
+        ros_env,
+    )
+    procs.start(
+        [str(BIN / "vbench-sim-bench"), "--ros-args", "--params-file", f"{params}/sim_bench.yaml"],
+        ros_env,
+    )
+    road = procs.start(
+        [
+            str(BIN / "vbench-road-node"),
+            "--ros-args",
+            "--params-file",
+            f"{params}/road_node.yaml",
+            "-p",
+            "duration_s:=60.0",
+            "-p",
+            "speed_kmh:=15.0",
+            "-p",
+            "min_subscribers:=3",
+        ],
+        ros_env,
+    )
     rec.wait(timeout=120)
     assert rec.returncode == -signal.SIGKILL
     road.send_signal(signal.SIGINT)
@@ -282,8 +428,12 @@ def test_sigkill_of_the_recorder_after_n_samples_then_recover(
         from vbench_bag.reader import load
 
         load(bag)
-    out = subprocess.run([vbench_exe(), "bag", "recover", str(bag), "--json"],
-                         capture_output=True, text=True, timeout=120)  # fmt: skip
+    out = subprocess.run(
+        [vbench_exe(), "bag", "recover", str(bag), "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert out.returncode == 0, out.stderr
     assert (bag / "crash_0.mcap.damaged").exists()
     from rosbags.highlevel import AnyReader
@@ -305,6 +455,7 @@ def test_sigkill_of_the_recorder_after_n_samples_then_recover(
     )
     assert at_kill - one_chunk <= st.size
     # again: a second recovery is refused (the damaged original is kept, never overwritten)
-    again = subprocess.run([vbench_exe(), "bag", "recover", str(bag)], capture_output=True,
-                           text=True, timeout=60)  # fmt: skip
+    again = subprocess.run(
+        [vbench_exe(), "bag", "recover", str(bag)], capture_output=True, text=True, timeout=60
+    )
     assert again.returncode == 2 and "already recovered" in again.stderr

@@ -60,11 +60,36 @@ def test_a_warning_is_recorded_and_does_not_trip(ros_env: dict[str, str], tmp_pa
     limits.update(travel_warn_m=0.010)  # the road exceeds it; the trip stays at 0.115 m
     lim = tmp_path / "warn.yaml"
     lim.write_text(yaml.safe_dump(limits))
-    r = subprocess.run([vbench_exe(), "run", "--suspension", "hp_original", "--road", "D",
-                        "--speed-kmh", "15", "--highpass-hz", "0.1", "--duration-s", "8",
-                        "--seed", "1", "--safety", str(lim), "--out", str(tmp_path), "--name",
-                        "warn", "--json"], env=ros_env, capture_output=True, text=True,
-                       timeout=600, cwd=REPO)  # fmt: skip
+    r = subprocess.run(
+        [
+            vbench_exe(),
+            "run",
+            "--suspension",
+            "hp_original",
+            "--road",
+            "D",
+            "--speed-kmh",
+            "15",
+            "--highpass-hz",
+            "0.1",
+            "--duration-s",
+            "8",
+            "--seed",
+            "1",
+            "--safety",
+            str(lim),
+            "--out",
+            str(tmp_path),
+            "--name",
+            "warn",
+            "--json",
+        ],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        cwd=REPO,
+    )
     assert r.returncode == 0, r.stderr[-2000:]
     s = json.loads(r.stdout)
     assert s["outcome"] == "completed" and s["clean"]
@@ -85,12 +110,35 @@ def test_envelope_guard_trips_exit_4_and_never_sends_a_step(
     w_nom, _, _ = played(generate(spec, 1000, 10), 1.0, 1.0)
     assert np.all(np.abs(w_nom[2955:7287]) > 1.5e-3)
     out = tmp_path / "probe.npz"
-    probe = procs.start([*PROBE, "--topic", SETPOINT, "--expect", str(w_nom.size), "--out",
-                         str(out), "--idle-timeout", "3", "--stop-after", "3000"],
-                        ros_env)  # fmt: skip
-    node = procs.start(_node("vbench-road-node", "road_node", duration_s=12.0, seed=10,
-                             speed_kmh=10.0, ramp_in_s=1.0, ramp_out_s=1.0,
-                             stop_ramp_s=0.001), ros_env)  # fmt: skip
+    probe = procs.start(
+        [
+            *PROBE,
+            "--topic",
+            SETPOINT,
+            "--expect",
+            str(w_nom.size),
+            "--out",
+            str(out),
+            "--idle-timeout",
+            "3",
+            "--stop-after",
+            "3000",
+        ],
+        ros_env,
+    )
+    node = procs.start(
+        _node(
+            "vbench-road-node",
+            "road_node",
+            duration_s=12.0,
+            seed=10,
+            speed_kmh=10.0,
+            ramp_in_s=1.0,
+            ramp_out_s=1.0,
+            stop_ramp_s=0.001,
+        ),
+        ros_env,
+    )
     stdout, err = node.communicate(timeout=300)
     probe.communicate(timeout=60)
     assert node.returncode == 4, err[-2000:]
@@ -107,13 +155,44 @@ def test_envelope_guard_trips_exit_4_and_never_sends_a_step(
 def test_ctrl_c_of_vbench_run_stops_exit_3_and_keeps_the_bag(
     procs: Processes, ros_env: dict[str, str], tmp_path: Path
 ) -> None:
-    probe = procs.start([*PROBE, "--topic", SETPOINT, "--expect", "3000", "--out",
-                         str(tmp_path / "probe.npz"), "--idle-timeout", "30"],
-                        ros_env)  # fmt: skip
-    run = procs.start([vbench_exe(), "run", "--suspension", "hp_original", "--road", "D",
-                       "--speed-kmh", "15", "--highpass-hz", "0.1", "--duration-s", "60",
-                       "--seed", "1", "--out", str(tmp_path), "--name", "stop", "--json"],
-                      ros_env)  # fmt: skip
+    probe = procs.start(
+        [
+            *PROBE,
+            "--topic",
+            SETPOINT,
+            "--expect",
+            "3000",
+            "--out",
+            str(tmp_path / "probe.npz"),
+            "--idle-timeout",
+            "30",
+        ],
+        ros_env,
+    )
+    run = procs.start(
+        [
+            vbench_exe(),
+            "run",
+            "--suspension",
+            "hp_original",
+            "--road",
+            "D",
+            "--speed-kmh",
+            "15",
+            "--highpass-hz",
+            "0.1",
+            "--duration-s",
+            "60",
+            "--seed",
+            "1",
+            "--out",
+            str(tmp_path),
+            "--name",
+            "stop",
+            "--json",
+        ],
+        ros_env,
+    )
     probe.communicate(timeout=300)  # the run is under way: 3000 setpoints seen
     run.send_signal(signal.SIGINT)  # Ctrl-C
     out, err = run.communicate(timeout=300)
@@ -137,14 +216,40 @@ def test_road_node_trips_when_the_bench_stops_answering(
     """Accelerated lockstep (flow window 8) with the bench frozen (SIGSTOP) after 3000 answers:
     the road node waits 5 s for an answer, trips, tapers out on its own clock, exits 4."""
     bench = procs.start(_node("vbench-sim-bench", "sim_bench"), ros_env)
-    probe = procs.start([*PROBE, "--topic", f"{contract.ACTUATOR_FEEDBACK.name}:joint",
-                         "--topic", SETPOINT, "--expect", "100000", "--out",
-                         str(tmp_path / "probe.npz"), "--idle-timeout", "8",
-                         "--signal-pid", str(bench.pid), "--signal-after", "3000",
-                         "--signal", "STOP"], ros_env)  # fmt: skip
-    node = procs.start(_node("vbench-road-node", "road_node", duration_s=30.0, seed=2,
-                             speed_kmh=10.0, flow_window=8, min_subscribers=2),
-                       ros_env)  # fmt: skip
+    probe = procs.start(
+        [
+            *PROBE,
+            "--topic",
+            f"{contract.ACTUATOR_FEEDBACK.name}:joint",
+            "--topic",
+            SETPOINT,
+            "--expect",
+            "100000",
+            "--out",
+            str(tmp_path / "probe.npz"),
+            "--idle-timeout",
+            "8",
+            "--signal-pid",
+            str(bench.pid),
+            "--signal-after",
+            "3000",
+            "--signal",
+            "STOP",
+        ],
+        ros_env,
+    )
+    node = procs.start(
+        _node(
+            "vbench-road-node",
+            "road_node",
+            duration_s=30.0,
+            seed=2,
+            speed_kmh=10.0,
+            flow_window=8,
+            min_subscribers=2,
+        ),
+        ros_env,
+    )
     try:
         _, err = node.communicate(timeout=300)
         probe.communicate(timeout=60)
@@ -196,16 +301,40 @@ def test_road_node_waits_for_a_recorder_that_falls_behind(
     fake = procs.start([sys.executable, "-c", FAKE_RECORDER], ros_env)
     assert fake.stdout is not None and fake.stdout.readline().strip() == "ready"
     procs.start(_node("vbench-sim-bench", "sim_bench"), ros_env)
-    probe = procs.start([*PROBE, "--topic", SETPOINT, "--expect", "100000", "--out",
-                         str(tmp_path / "probe.npz"), "--idle-timeout", "8"], ros_env)  # fmt: skip
-    node = procs.start(_node("vbench-road-node", "road_node", duration_s=30.0, seed=2,
-                             speed_kmh=10.0, flow_window=8, min_subscribers=2,
-                             recorder_lead=300, wait_recorder=True), ros_env)  # fmt: skip
+    probe = procs.start(
+        [
+            *PROBE,
+            "--topic",
+            SETPOINT,
+            "--expect",
+            "100000",
+            "--out",
+            str(tmp_path / "probe.npz"),
+            "--idle-timeout",
+            "8",
+        ],
+        ros_env,
+    )
+    node = procs.start(
+        _node(
+            "vbench-road-node",
+            "road_node",
+            duration_s=30.0,
+            seed=2,
+            speed_kmh=10.0,
+            flow_window=8,
+            min_subscribers=2,
+            recorder_lead=300,
+            wait_recorder=True,
+        ),
+        ros_env,
+    )
     _, err = node.communicate(timeout=300)
     probe.communicate(timeout=60)
     assert node.returncode == 4, err[-2000:]
-    assert ("trip: the recorder was 300 samples behind for 5 s at sample 3300 (recorder lead "
-            "300)") in err, err[-2000:]  # fmt: skip
+    assert (
+        "trip: the recorder was 300 samples behind for 5 s at sample 3300 (recorder lead 300)"
+    ) in err, err[-2000:]
     d = np.load(tmp_path / "probe.npz")
     pos, vel = d["t0_pos"][:, 0], d["t0_vel"][:, 0]
     assert 3300 <= pos.size <= 3300 + 500 + 1 and pos[-1] == 0.0  # then the e-stop taper
@@ -242,13 +371,38 @@ def test_sigint_and_sigterm_of_the_road_node_stop_exit_3_and_the_bag_is_kept(
     # the road waits for its own subscribers, not for the recorder to match the bench's
     # streams: give that discovery time, or the bag misses the first feedback samples
     time.sleep(5.0)
-    road = procs.start(_node("vbench-road-node", "road_node", duration_s=30.0, seed=3,
-                             speed_kmh=10.0, min_subscribers=3, stop_ramp_s=1.0),
-                       ros_env)  # fmt: skip
-    probe = procs.start([*PROBE, "--topic", SETPOINT, "--expect", "100000", "--out",
-                         str(tmp_path / "probe.npz"), "--idle-timeout", "3", "--signal-pid",
-                         str(road.pid), "--signal-after", "2000", "--signal", sig],
-                        ros_env)  # fmt: skip
+    road = procs.start(
+        _node(
+            "vbench-road-node",
+            "road_node",
+            duration_s=30.0,
+            seed=3,
+            speed_kmh=10.0,
+            min_subscribers=3,
+            stop_ramp_s=1.0,
+        ),
+        ros_env,
+    )
+    probe = procs.start(
+        [
+            *PROBE,
+            "--topic",
+            SETPOINT,
+            "--expect",
+            "100000",
+            "--out",
+            str(tmp_path / "probe.npz"),
+            "--idle-timeout",
+            "3",
+            "--signal-pid",
+            str(road.pid),
+            "--signal-after",
+            "2000",
+            "--signal",
+            sig,
+        ],
+        ros_env,
+    )
     _, err = road.communicate(timeout=300)
     assert road.returncode == 3, err[-2000:]
     probe.communicate(timeout=60)

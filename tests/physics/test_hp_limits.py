@@ -160,9 +160,23 @@ def test_simulate_json_reports_limits(capsys: pytest.CaptureFixture[str]) -> Non
     from vbench_cli.main import main
 
     code = main(
-        ["simulate", "--suspension", "hp_original", "--road", "D", "--speed-kmh", "40",
-         "--duration-s", "20", "--seed", "1", "--actuator", "ideal", "--json"]
-    )  # fmt: skip
+        [
+            "simulate",
+            "--suspension",
+            "hp_original",
+            "--road",
+            "D",
+            "--speed-kmh",
+            "40",
+            "--duration-s",
+            "20",
+            "--seed",
+            "1",
+            "--actuator",
+            "ideal",
+            "--json",
+        ]
+    )
     assert code == 0
     rep = json.loads(capsys.readouterr().out)
     assert rep["limits_violated"] == []

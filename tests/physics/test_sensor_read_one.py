@@ -29,7 +29,11 @@ def test_read_one_is_read_bit_for_bit_including_saturation_and_ties() -> None:
         one = read_one(s, 1000.0, float(a[i]), float(defl[i]), float(tyre[i]), noise[i])
         assert one.accel_mps2 == tuple(batch.accel_mps2[i].tolist()), i
         assert one.accel_saturated == bool(batch.accel_saturated[i])
-        assert (one.wire_m, one.wire_saturated) == (float(batch.wire_m[i]),
-                                                    bool(batch.wire_saturated[i])), i  # fmt: skip
-        assert (one.rod_m, one.rod_saturated) == (float(batch.rod_m[i]),
-                                                  bool(batch.rod_saturated[i])), i  # fmt: skip
+        assert (one.wire_m, one.wire_saturated) == (
+            float(batch.wire_m[i]),
+            bool(batch.wire_saturated[i]),
+        ), i
+        assert (one.rod_m, one.rod_saturated) == (
+            float(batch.rod_m[i]),
+            bool(batch.rod_saturated[i]),
+        ), i

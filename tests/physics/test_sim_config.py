@@ -106,8 +106,11 @@ def test_simulate_cli_json_and_csv(tmp_path: Path) -> None:
     # the readings against the true states, within the sensors' own noise (derived from the
     # sensor files; docs/analysis.md's agreement figures: +0.10..0.15 %, 0.000 %, -0.03..-0.05 %)
     n = (30 - 5) * 1000  # the run segment minus the 5 s settle time
-    for key, k in (("rms_accel", "rms_accel_mps2"), ("rms_deflection", "rms_deflection_m"),
-                   ("rms_tyre_load", "rms_tire_load_n")):  # fmt: skip
+    for key, k in (
+        ("rms_accel", "rms_accel_mps2"),
+        ("rms_deflection", "rms_deflection_m"),
+        ("rms_tyre_load", "rms_tire_load_n"),
+    ):
         assert d[k] > 0 and abs(d[k + "_sensor"] - d[k]) <= tolerance(key, d[k], n), (k, d)
     header = csv.read_text().splitlines()[0].split(",")
     assert header[:3] == ["t_s", "w_m", "x_a_m"] and "wire_m" in header

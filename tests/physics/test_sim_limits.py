@@ -45,8 +45,16 @@ def test_saturation_flags_at_each_sensors_range() -> None:
 def test_saturation_happens_in_a_run_exactly_where_the_reading_leaves_its_range() -> None:
     w, wd = _road()
     sen = dataclasses.replace(load_sensors(None), accel_range_mps2=1.0)  # a 0.1 g sensor
-    r = simulate(load_vehicle(), load_suspension("hp_original"), w, wd, FS, load_actuator(),
-                 sen, noise_seed=3)  # fmt: skip
+    r = simulate(
+        load_vehicle(),
+        load_suspension("hp_original"),
+        w,
+        wd,
+        FS,
+        load_actuator(),
+        sen,
+        noise_seed=3,
+    )
     rd = r.sensors
     assert rd is not None
     raw = rd.accel_raw_mps2
