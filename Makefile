@@ -60,7 +60,9 @@ reference-bags: $(STAMP)
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
-	$(VENV)/bin/lint-imports
+	@# from inside .venv: at the repo root the ROS package folders bench_nodes/ and sim_nodes/
+	@# would be taken for namespace packages of those names
+	cd $(VENV) && bin/lint-imports --config ../pyproject.toml
 
 test: lint
 	$(PY) -m pytest

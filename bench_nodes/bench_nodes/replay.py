@@ -55,7 +55,8 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from vbench_bag.writer import RecordingError, bag_files, mcap_file
+from vbench_bag.errors import RecordingError
+from vbench_bag.layout import bag_files, mcap_file
 from vbench_core import contract
 from vbench_core.errors import VbenchError
 from vbench_ros import rostypes

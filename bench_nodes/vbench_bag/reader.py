@@ -26,16 +26,19 @@ import numpy as np
 
 from vbench_bag import cdr
 from vbench_bag.errors import BagReadError, RecordingError
-from vbench_bag.scan import (
+from vbench_bag.layout import bag_files
+from vbench_bag.records import (
+    MAGIC,
+    OP_CHUNK,
+    OP_MESSAGE,
+    OP_MESSAGE_INDEX,
     CorruptRecordError,
     bytes_apart,
     chunk_records,
-    whole_file_crcs,
 )
+from vbench_bag.scan import whole_file_crcs
 from vbench_core import contract
 
-MAGIC = b"\x89MCAP0\r\n"
-OP_CHUNK, OP_MESSAGE_INDEX, OP_MESSAGE = 0x06, 0x07, 0x05
 MSG_PREFIX = 1 + 8 + 2 + 4 + 8 + 8  # opcode, length, channel id, sequence, log, publish time
 STREAMS = (
     contract.ACTUATOR_SETPOINT,
@@ -66,8 +69,7 @@ class Bag:
 
 def mcap_paths(path: Path) -> list[Path]:
     """The MCAP files of a bag folder, in order (rosbag2's split files ``_0``, ``_1`` ...), or
-    the file itself: :func:`vbench_bag.writer.bag_files`."""
-    from vbench_bag.writer import bag_files
+    the file itself: :func:`vbench_bag.layout.bag_files`."""
 
     if not path.exists():
         raise BagReadError(f"bag '{path}' not found")
@@ -265,7 +267,7 @@ def _gather(fh: Any, summary: Any, wanted: set[int]) -> dict[int, list[Rows | by
 
 def _chunk_records(rec: bytes, ci: Any) -> bytes:
     """The decompressed, CRC-checked records of a chunk record
-    (:func:`vbench_bag.scan.chunk_records`)."""
+    (:func:`vbench_bag.records.chunk_records`)."""
     try:
         return chunk_records(memoryview(rec)[9 : ci.chunk_length])
     except CorruptRecordError as exc:

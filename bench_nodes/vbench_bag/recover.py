@@ -42,11 +42,9 @@ mended by the next recover from the new file's ``rosbag2`` record. No rclpy.
 
 from __future__ import annotations
 
-import contextlib
 import io
 import json
 import os
-import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -55,11 +53,13 @@ import yaml
 from mcap.data_stream import ReadDataStream
 from mcap.records import Message
 
-from vbench_bag.scan import Correction, CorruptRecordError, Scan, chunk_messages, scan
+from vbench_bag.layout import META, locate
+from vbench_bag.provenance import UNVERIFIED, custom_data_of, run_constants
+from vbench_bag.records import CorruptRecordError, chunk_messages
+from vbench_bag.scan import Scan, scan
 from vbench_bag.writer import (
     ROSBAG2_RECORD,
     RUN_RECORD,
-    RUN_START_RECORD,
     RecordingError,
     TopicInfo,
     TopicStats,
@@ -71,72 +71,6 @@ from vbench_bag.writer import (
 )
 
 RECORDED_RUN_RECORD = "vbench.run.recorded"
-UNVERIFIED = ".unverified"  # suffix of a record that failed its CRC and could not be proven
-META = "metadata.yaml"
-OUTCOME_KEYS = ("outcome", "outcome_reason", "integrity", "end_ns")  # set at close, not constants
-
-
-@dataclass
-class BagFiles:
-    """A bag folder's MCAP files and what its ``metadata.yaml`` says (``info`` None when it
-    is missing or does not parse; ``meta_state`` says which)."""
-
-    folder: Path
-    files: list[Path]
-    meta_state: str  # "ok", "missing" or "unparseable"
-    info: dict[str, Any] | None = None
-
-    def claimed(self) -> dict[str, int]:
-        """Messages per topic that ``metadata.yaml`` says the bag holds."""
-        out: dict[str, int] = {}
-        for t in (self.info or {}).get("topics_with_message_count") or []:
-            with contextlib.suppress(KeyError, TypeError, ValueError):
-                out[str(t["topic_metadata"]["name"])] = int(t["message_count"])
-        return out
-
-    def custom_data(self) -> dict[str, str]:
-        """``metadata.yaml``'s custom data (the run info a vbench bag carries there too)."""
-        cd = (self.info or {}).get("custom_data") or {}
-        return {str(k): str(v) for k, v in cd.items()} if isinstance(cd, dict) else {}
-
-
-def locate(bag: Path) -> BagFiles:
-    """The MCAP files of a bag folder (or a single ``.mcap``) and its ``metadata.yaml``.
-
-    Raises:
-        RecordingError: not found, or no MCAP file.
-    """
-    if not bag.exists():
-        raise RecordingError(f"bag '{bag}' not found")
-    if bag.is_file():
-        return BagFiles(bag.parent, [bag], "ok" if (bag.parent / META).exists() else "missing")
-    meta = bag / META
-    info: dict[str, Any] | None = None
-    state = "missing"
-    if meta.exists():
-        try:
-            info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
-            rel = [str(p) for p in info["relative_file_paths"]]
-            state = "ok"
-        except (OSError, yaml.YAMLError, KeyError, TypeError):
-            state, info, rel = "unparseable", None, []
-        if state == "ok":
-            files = [bag / r for r in rel]
-            missing = [f for f in files if not f.exists()]
-            if missing:
-                raise RecordingError(f"'{missing[0]}' listed in '{meta}' does not exist")
-            if files:
-                return BagFiles(bag, files, state, info)
-    files = sorted(bag.glob("*.mcap"), key=_split_index)
-    if not files:
-        raise RecordingError(f"'{bag}' holds no .mcap file")
-    return BagFiles(bag, files, state, info)
-
-
-def _split_index(p: Path) -> tuple[int, str]:
-    """rosbag2's split files ``<name>_<k>.mcap`` in the order of k."""
-    stem = p.stem.rsplit("_", 1)
-    return (int(stem[1]), p.name) if len(stem) == 2 and stem[1].isdigit() else (1 << 30, p.name)
 
 
 @dataclass
@@ -193,12 +127,12 @@ def recover(bag: Path) -> dict[str, Any]:
         "metadata_rebuilt": False,
         "damaged_copy": "",
     }
-    run, constants, unverified = _run_constants(checks[-1].found, where)
+    run, constants, unverified = run_constants(checks[-1].found, where)
     verdict["run_constants"] = constants
     if intact:
         verdict["outcome"] = run.get("outcome", "")
         if where.meta_state != "ok":  # the MCAP is whole: only metadata.yaml is rebuilt
-            custom = _custom_data(checks[-1].found, run)
+            custom = custom_data_of(checks[-1].found, run)
             _write_yaml(where.folder, [(c.path, c.topics, _stats_of(c)) for c in checks], custom)
             verdict.update(metadata_rebuilt=True)
             verdict["problems"].append(f"{META} was {where.meta_state}: rebuilt from the MCAP")
@@ -294,97 +228,6 @@ def _topic(found: Scan, channel_id: int) -> TopicInfo:
     )
 
 
-def _records(found: Scan, name: str) -> list[tuple[int, dict[str, str]]]:
-    """(file offset, key/values) of every metadata record called ``name``."""
-    return [
-        (at, dict(m.metadata))
-        for at, m in zip(found.metadata_at, found.metadata, strict=True)
-        if m.name == name
-    ]
-
-
-def _value_offsets(fh_bytes: bytes) -> dict[str, tuple[int, int]]:
-    """Offsets (in a metadata record, from its opcode) and lengths of each value's bytes."""
-    (nlen,) = struct.unpack_from("<I", fh_bytes, 9)
-    pos = 9 + 4 + nlen + 4  # opcode, length, name, the map's byte length
-    out: dict[str, tuple[int, int]] = {}
-    while pos < len(fh_bytes):
-        (klen,) = struct.unpack_from("<I", fh_bytes, pos)
-        key = fh_bytes[pos + 4 : pos + 4 + klen].decode("utf-8", "replace")
-        pos += 4 + klen
-        (vlen,) = struct.unpack_from("<I", fh_bytes, pos)
-        out[key] = (pos + 4, vlen)
-        pos += 4 + vlen
-    return out
-
-
-def _prove_repair(
-    found: Scan, bad_at: int, bad: dict[str, str], good: dict[str, str], keys: list[str]
-) -> bool:
-    """Whether giving the record at ``bad_at`` the other copy's values of ``keys`` (same
-    lengths) makes the data section CRC match: a proof of which copy was damaged."""
-    with open(found.path, "rb") as fh:
-        fh.seek(bad_at + 1)
-        (n,) = struct.unpack("<Q", fh.read(8))
-        fh.seek(bad_at)
-        raw = fh.read(9 + n)
-    try:
-        where = _value_offsets(raw)
-    except (struct.error, IndexError):
-        return False
-    fixes = []
-    for k in keys:
-        if k not in where or len(good[k].encode()) != where[k][1]:
-            return False
-        off, ln = where[k]
-        fixes.append(Correction(bad_at + off, raw[off : off + ln], good[k].encode()))
-    return found.data_crc_ok(tuple(fixes)) is True
-
-
-def _run_constants(found: Scan, where: BagFiles) -> tuple[dict[str, str], str, set[str]]:
-    """The run record to carry on, how its constants were established, and which records
-    are unverified; see the module docstring."""
-    runs, starts = _records(found, RUN_RECORD), _records(found, RUN_START_RECORD)
-    run_at, run = runs[-1] if runs else (None, None)
-    start_at, start = starts[-1] if starts else (None, None)
-    best = dict(run or start or {}) or where.custom_data()
-    proof = found.data_crc_ok()
-    if proof is not False:
-        return best, "proven" if proof else "unverifiable", set()
-    unverified = {RUN_RECORD, RUN_START_RECORD, ROSBAG2_RECORD}
-    if run is not None and start is not None:
-        differ = sorted(k for k in start if k not in OUTCOME_KEYS and run.get(k) != start[k])
-        if differ and run_at is not None and _prove_repair(found, run_at, run, start, differ):
-            return {**run, **{k: start[k] for k in differ}}, "proven (run record repaired)", set()
-        if differ and start_at is not None and _prove_repair(found, start_at, start, run, differ):
-            return run, "proven (start record repaired)", set()
-    copies = [c for c in (run, start, where.custom_data() or None) if c]
-    keys = sorted({k for c in copies for k in c if k not in OUTCOME_KEYS})
-    agreed, unknown = {}, []
-    for k in keys:
-        vals = {c[k] for c in copies if k in c}
-        if len(vals) == 1 and sum(k in c for c in copies) >= 2:
-            agreed[k] = vals.pop()
-        else:
-            unknown.append(k)
-    if unknown:
-        agreed["run_constants_unknown"] = ",".join(unknown)
-        return agreed, "unknown: " + ", ".join(unknown), unverified
-    return agreed, "agreed (two or more copies; the records fail the data CRC)", unverified
-
-
-def _custom_data(found: Scan, run: dict[str, str]) -> dict[str, str]:
-    """Custom data for a rebuilt ``metadata.yaml``: the file's ``rosbag2`` record's, else the
-    run record's."""
-    for _, rec in reversed(_records(found, ROSBAG2_RECORD)):
-        with contextlib.suppress(yaml.YAMLError, KeyError, TypeError, AttributeError):
-            info = yaml.safe_load(rec["serialized_metadata"])
-            cd = info.get("custom_data") or {}
-            if cd:
-                return {str(k): str(v) for k, v in cd.items()}
-    return run
-
-
 def _recovered_run(run: dict[str, str], verdict: dict[str, Any], constants: str) -> dict[str, str]:
     """The new ``vbench.run`` record: outcome ``recovered`` and what was lost."""
     info = dict(run)
@@ -457,54 +300,66 @@ def _write(
     unverified: set[str],
 ) -> None:
     """Pass 2: copy what checks into a new MCAP."""
-    found, topics = c.found, c.topics
     w = new_writer(fh, "vbench recover")
+    cid = _channels(w, c)
+    _copy_records(w, c.found, info, unverified)
+    _copy_messages(w, c, cid, stats)
+    if info is not None:
+        w.add_metadata(RUN_RECORD, info)
+        summary = rosbag2_info(c.path.name, c.topics.values(), stats, info)
+        w.add_metadata(
+            ROSBAG2_RECORD, {"serialized_metadata": yaml.safe_dump(summary, sort_keys=False)}
+        )
+    w.finish()
+
+
+def _channels(w: Any, c: FileCheck) -> dict[int, int]:
+    """Register every schema and channel of the file; old channel id -> new."""
     sid: dict[int, int] = {}
     cid: dict[int, int] = {}
-    for ch_id, t in topics.items():
-        ch = found.channels[ch_id]
+    for ch_id, t in c.topics.items():
+        ch = c.found.channels[ch_id]
         if ch.schema_id not in sid:
-            s = found.schemas[ch.schema_id]
+            s = c.found.schemas[ch.schema_id]
             sid[ch.schema_id] = w.register_schema(s.name, s.encoding, s.data)
         meta = dict(ch.metadata) or channel_metadata(t)
         cid[ch_id] = w.register_channel(ch.topic, ch.message_encoding, sid[ch.schema_id], meta)
+    return cid
+
+
+def _copy_records(w: Any, found: Scan, info: dict[str, str] | None, unverified: set[str]) -> None:
+    """Every metadata record and attachment (the recorder's run record renamed when a new one
+    follows; unproven records with the ``.unverified`` suffix)."""
     for rec in found.metadata:
         if rec.name == ROSBAG2_RECORD and info is not None:
-            continue  # rewritten below with the recovered counts
+            continue  # rewritten with the recovered counts
         name = RECORDED_RUN_RECORD if rec.name == RUN_RECORD and info is not None else rec.name
         if rec.name in unverified:
             name = rec.name + UNVERIFIED
         w.add_metadata(name, dict(rec.metadata))
     for a in found.attachments:
         w.add_attachment(a.create_time, a.log_time, a.name, a.media_type, a.data)
-    with open(found.path, "rb") as src:
-        for chunk in found.chunks:
-            if not chunk.ok:
-                continue
-            src.seek(chunk.offset + 1)
-            n = int.from_bytes(src.read(8), "little")
-            for m in chunk_messages(src.read(n), check_crc=chunk.crc_fault is None):
-                if m.channel_id in cid:
-                    w.add_message(cid[m.channel_id], m.log_time, m.data, m.publish_time, m.sequence)
-                    stats[topics[m.channel_id].name].add(m.log_time)
-        for off in found.loose:
+
+
+def _copy_messages(w: Any, c: FileCheck, cid: dict[int, int], stats: dict[str, TopicStats]) -> None:
+    """Every message of the chunks that check, and the loose ones, in file order."""
+
+    def add(m: Message) -> None:
+        if m.channel_id in cid:
+            w.add_message(cid[m.channel_id], m.log_time, m.data, m.publish_time, m.sequence)
+            stats[c.topics[m.channel_id].name].add(m.log_time)
+
+    with open(c.found.path, "rb") as src:
+        for chunk in c.found.chunks:
+            if chunk.ok:
+                src.seek(chunk.offset + 1)
+                n = int.from_bytes(src.read(8), "little")
+                for m in chunk_messages(src.read(n), check_crc=chunk.crc_fault is None):
+                    add(m)
+        for off in c.found.loose:
             src.seek(off + 1)
             n = int.from_bytes(src.read(8), "little")
-            m = Message.read(ReadDataStream(io.BytesIO(src.read(n))), n)
-            if m.channel_id in cid:
-                w.add_message(cid[m.channel_id], m.log_time, m.data, m.publish_time, m.sequence)
-                stats[topics[m.channel_id].name].add(m.log_time)
-    if info is not None:
-        w.add_metadata(RUN_RECORD, info)
-        w.add_metadata(
-            ROSBAG2_RECORD,
-            {
-                "serialized_metadata": yaml.safe_dump(
-                    rosbag2_info(c.path.name, topics.values(), stats, info), sort_keys=False
-                )
-            },
-        )
-    w.finish()
+            add(Message.read(ReadDataStream(io.BytesIO(src.read(n))), n))
 
 
 def _write_yaml(

@@ -30,45 +30,47 @@ from __future__ import annotations
 import io
 import struct
 import zlib
-from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import BinaryIO
 
-from mcap.data_stream import ReadDataStream
-from mcap.exceptions import McapError
 from mcap.records import (
     Attachment,
     Channel,
     Footer,
     Header,
-    Message,
     MessageIndex,
     Metadata,
     Schema,
     Statistics,
 )
 
-MAGIC = b"\x89MCAP0\r\n"
-OP_HEADER, OP_FOOTER, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE, OP_CHUNK = 1, 2, 3, 4, 5, 6
-OP_MESSAGE_INDEX, OP_CHUNK_INDEX, OP_ATTACHMENT, OP_ATTACHMENT_INDEX = 7, 8, 9, 10
-OP_STATISTICS, OP_METADATA, OP_METADATA_INDEX, OP_SUMMARY_OFFSET, OP_DATA_END = 11, 12, 13, 14, 15
-SUMMARY_OPS = {
-    OP_SCHEMA,
+from vbench_bag.records import (
+    MAGIC,
+    MAX_RECORD,
+    OP_ATTACHMENT,
     OP_CHANNEL,
-    OP_CHUNK_INDEX,
-    OP_ATTACHMENT_INDEX,
+    OP_CHUNK,
+    OP_DATA_END,
+    OP_FOOTER,
+    OP_HEADER,
+    OP_MESSAGE,
+    OP_MESSAGE_INDEX,
+    OP_METADATA,
+    OP_SCHEMA,
     OP_STATISTICS,
-    OP_METADATA_INDEX,
-    OP_SUMMARY_OFFSET,
-}
-MAX_RECORD = 256 * 1024 * 1024  # any non-chunk record longer than this is a damaged length
-_MSG_HEAD = struct.Struct("<HIQQ")  # channel id, sequence, log time, publish time
-_PARSE_ERRORS = (struct.error, ValueError, UnicodeDecodeError, EOFError, KeyError, IndexError)
-
-
-class CorruptRecordError(Exception):
-    """A record that does not check (internal to the scan)."""
+    SUMMARY_OPS,
+    Correction,
+    CorruptRecordError,
+    bytes_apart,
+    chunk_records,
+    crc_change,
+    decode_chunk,
+    inner_records,
+    one_byte_apart,
+    parse,
+    read_at,
+)
 
 
 @dataclass
@@ -83,16 +85,6 @@ class ChunkCheck:
     indexed: dict[int, int] = field(default_factory=dict)  # per channel, from its indexes
     crc_fault: tuple[int, int] | None = None  # (stored, computed) when only the CRC disagrees
     index_ok: bool = True  # every message index that followed matched the chunk exactly
-
-
-@dataclass(frozen=True)
-class Correction:
-    """Bytes at ``offset`` of the file found as ``found`` and believed to have been
-    ``original``: a repair that the data section CRC can prove."""
-
-    offset: int
-    found: bytes
-    original: bytes
 
 
 @dataclass
@@ -162,121 +154,6 @@ class Scan:
         return out
 
 
-def _read_at(fh: BinaryIO, pos: int, n: int) -> bytes:
-    fh.seek(pos)
-    return fh.read(n)
-
-
-def crc_change(delta: bytes, trailing: int) -> int:
-    """How a CRC-32 changes when ``delta`` is XORed into the data ``trailing`` bytes before
-    its end (CRC-32 is affine: the change depends on the delta and its distance to the end
-    only). Streams the trailing zeros: about a second per GiB."""
-    block = bytes(min(trailing, 1 << 22))
-    a, b = zlib.crc32(delta), zlib.crc32(bytes(len(delta)))
-    left = trailing
-    while left > 0:
-        piece = block if left >= len(block) else block[:left]
-        a, b = zlib.crc32(piece, a), zlib.crc32(piece, b)
-        left -= len(piece)
-    return a ^ b
-
-
-def one_byte_apart(a: int, b: int) -> bool:
-    """Whether two 32-bit values differ, and only within one of their four bytes."""
-    d = a ^ b
-    return d != 0 and any(d & ~(0xFF << (8 * i)) == 0 for i in range(4))
-
-
-def bytes_apart(a: bytes, b: bytes) -> int:
-    """How many bytes two equal-length strings differ in (more than either's length if the
-    lengths differ)."""
-    return sum(x != y for x, y in zip(a, b, strict=True)) if len(a) == len(b) else len(a) + 1
-
-
-def _parse(cls: type, body: bytes) -> object:
-    """Parse a record body with the mcap library, requiring it to use every byte."""
-    stream = ReadDataStream(io.BytesIO(body))
-    try:
-        rec = cls.read(stream)  # type: ignore[attr-defined]
-    except (*_PARSE_ERRORS, McapError) as exc:
-        why = exc or type(exc).__name__
-        raise CorruptRecordError(f"{cls.__name__} does not parse ({why})") from None
-    if stream.count != len(body):
-        raise CorruptRecordError(f"{cls.__name__} of {len(body)} bytes parses to {stream.count}")
-    return rec
-
-
-def chunk_records(body: bytes | memoryview) -> bytes:
-    """The decompressed, CRC-checked records of a chunk record body (the record without its
-    opcode and length; a CRC of 0 is "not computed"); raises CorruptRecordError."""
-    data, stored, computed = decode_chunk(body)
-    if stored != computed:
-        raise CorruptRecordError("chunk fails its CRC")
-    return data
-
-
-def decode_chunk(body: bytes | memoryview) -> tuple[bytes, int, int]:
-    """(records, stored CRC, computed CRC) of a chunk record body whose framing and
-    decompression check; the computed CRC is 0 when the stored one is (not computed).
-    Raises CorruptRecordError."""
-    try:
-        usize, crc, clen = struct.unpack_from("<QII", body, 16)
-        comp = bytes(body[32 : 32 + clen]).decode()
-        (rlen,) = struct.unpack_from("<Q", body, 32 + clen)
-    except _PARSE_ERRORS:
-        raise CorruptRecordError("chunk header does not parse") from None
-    if 40 + clen + rlen != len(body):
-        raise CorruptRecordError("chunk lengths do not add up")
-    data: bytes | memoryview = body[40 + clen :]
-    if usize > MAX_RECORD:
-        raise CorruptRecordError("chunk claims an implausible size")
-    if comp == "zstd":
-        import zstandard
-
-        try:
-            data = zstandard.ZstdDecompressor().decompress(data, max_output_size=usize)
-        except zstandard.ZstdError as exc:
-            raise CorruptRecordError(f"chunk does not decompress ({exc})") from None
-    elif comp == "lz4":
-        import lz4.frame
-
-        try:
-            data = lz4.frame.decompress(data)
-        except RuntimeError as exc:
-            raise CorruptRecordError(f"chunk does not decompress ({exc})") from None
-    elif comp:
-        raise CorruptRecordError(f"chunk has unknown compression {comp!r}")
-    data = bytes(data)
-    if len(data) != usize:
-        raise CorruptRecordError("chunk decompresses to the wrong size")
-    return data, crc, zlib.crc32(data) if crc else 0
-
-
-def inner_records(data: bytes) -> Iterator[tuple[int, int, bytes]]:
-    """(opcode, offset, body) of each record inside decompressed chunk data."""
-    pos = 0
-    while pos < len(data):
-        if pos + 9 > len(data):
-            raise CorruptRecordError("a record inside a chunk is cut off")
-        op, n = struct.unpack_from("<BQ", data, pos)
-        if pos + 9 + n > len(data):
-            raise CorruptRecordError("a record inside a chunk runs past it")
-        yield op, pos, data[pos + 9 : pos + 9 + n]
-        pos += 9 + n
-
-
-def chunk_messages(body: bytes, check_crc: bool = True) -> Iterator[Message]:
-    """The messages of a chunk record body that checks (``check_crc`` False: a chunk whose
-    CRC field alone the scan found damaged)."""
-    records = chunk_records(body) if check_crc else decode_chunk(body)[0]
-    for op, _, rec in inner_records(records):
-        if op == OP_MESSAGE:
-            ch, seq, log, pub = _MSG_HEAD.unpack_from(rec)
-            yield Message(
-                channel_id=ch, sequence=seq, log_time=log, publish_time=pub, data=rec[22:]
-            )
-
-
 def _check_chunk(scan: Scan, pos: int, body: bytes) -> ChunkCheck:
     try:
         data, stored, computed = decode_chunk(body)
@@ -285,10 +162,10 @@ def _check_chunk(scan: Scan, pos: int, body: bytes) -> ChunkCheck:
             check = ChunkCheck(pos, False, "chunk fails its CRC", crc_fault=(stored, computed))
         for op, off, rec in inner_records(data):
             if op == OP_SCHEMA:
-                s = _parse(Schema, rec)
+                s = parse(Schema, rec)
                 scan.schemas.setdefault(s.id, s)  # type: ignore[attr-defined]
             elif op == OP_CHANNEL:
-                c = _parse(Channel, rec)
+                c = parse(Channel, rec)
                 scan.channels.setdefault(c.id, c)  # type: ignore[attr-defined]
             elif op == OP_MESSAGE:
                 if len(rec) < 22:
@@ -331,7 +208,7 @@ def _resync(fh: BinaryIO, start: int, size: int) -> int | None:
     block = 1 << 20
     pos = start
     while pos < size:
-        buf = _read_at(fh, pos, block + 16)
+        buf = read_at(fh, pos, block + 16)
         for i in range(min(block, len(buf))):
             op = buf[i]
             if op not in (OP_CHUNK, OP_MESSAGE_INDEX, OP_METADATA, OP_DATA_END, OP_FOOTER):
@@ -340,20 +217,20 @@ def _resync(fh: BinaryIO, start: int, size: int) -> int | None:
             if i + 9 <= len(buf):
                 (n,) = struct.unpack_from("<Q", buf, i + 1)
             else:
-                hdr = _read_at(fh, at, 9)
+                hdr = read_at(fh, at, 9)
                 if len(hdr) < 9:
                     return None
                 (n,) = struct.unpack_from("<Q", hdr, 1)
             if at + 9 + n > size or (op != OP_CHUNK and n > MAX_RECORD):
                 continue
-            body = _read_at(fh, at + 9, n)
+            body = read_at(fh, at + 9, n)
             try:
                 if op == OP_CHUNK:
                     chunk_records(body)
                 elif op == OP_MESSAGE_INDEX:
-                    _parse(MessageIndex, body)
+                    parse(MessageIndex, body)
                 elif op == OP_METADATA:
-                    _parse(Metadata, body)
+                    parse(Metadata, body)
                 elif (op == OP_DATA_END and n != 4) or (op == OP_FOOTER and n != 20):
                     continue
             except CorruptRecordError:
@@ -371,133 +248,190 @@ def scan(path: Path) -> Scan:
     """
     out = Scan(path)
     with open(path, "rb") as fh:
+        walk = _Walk(out, fh)
+        walk.run()
+    _mend_profile(out)
+    if out.data_crc_ok() is False:
+        where = (
+            ""
+            if any(not c.ok for c in out.chunks) or out.problems
+            else " while every chunk and index checks: a metadata record, attachment, "
+            "schema or channel outside the chunks is damaged (none proven)"
+        )
+        out.problems.append(f"the data section fails its CRC{where}")
+    if walk.summary_checked and not out.summary_ok:
+        out.problems.append("the summary section fails its CRC")
+    return out
+
+
+class _Walk:
+    """One pass over a file's records, in file order (the state of :func:`scan`)."""
+
+    def __init__(self, out: Scan, fh: BinaryIO) -> None:
+        self.out, self.fh = out, fh
         fh.seek(0, io.SEEK_END)
-        size = fh.tell()
-        magic = _read_at(fh, 0, 8)
+        self.size = fh.tell()
+        self.pos = 8
+        self.last_chunk: ChunkCheck | None = None
+        self.data_crc = 0
+        self.summary_start: int | None = None
+        self.footer: Footer | None = None
+        self.summary_stats: Statistics | None = None
+        self.summary_checked = False
+        self.done = False
+
+    def run(self) -> None:
+        """Walk every record, then settle what the end of the file says."""
+        out = self.out
+        magic = read_at(self.fh, 0, 8)
         if magic != MAGIC:
             if bytes_apart(magic, MAGIC) > 2:
-                raise CorruptRecordError(f"'{path}' is not an MCAP file")
+                raise CorruptRecordError(f"'{out.path}' is not an MCAP file")
             out.problems.append(f"the leading magic is damaged ({magic!r}): repaired")
             out.corrections.append(Correction(0, magic, MAGIC))
-        pos = 8
-        last_chunk: ChunkCheck | None = None
-        data_crc = zlib.crc32(magic)  # as found: corrections are applied after
-        data_end: int | None = None  # offset of the data end record
-        written_data_crc: int | None = None
-        summary_start: int | None = None
-        footer: Footer | None = None
-        summary_stats: Statistics | None = None
-        while pos < size:
-            head = _read_at(fh, pos, 9)
-            if len(head) < 9:
-                out.truncated = True
-                break
-            op, n = struct.unpack("<BQ", head)
-            fits = pos + 9 + n <= size and (op == OP_CHUNK or n <= MAX_RECORD)
-            body = _read_at(fh, pos + 9, n) if fits else b""
-            try:
-                if not fits:
-                    raise CorruptRecordError(f"record at byte {pos} runs past the end of the file")
-                if op == OP_HEADER and pos == 8:
-                    out.profile = _parse(Header, body).profile  # type: ignore[attr-defined]
-                elif op == OP_CHUNK:
-                    _settle(out, last_chunk)
-                    last_chunk = _check_chunk(out, pos, body)
-                    out.chunks.append(last_chunk)
-                    if not last_chunk.ok and last_chunk.crc_fault is None:
-                        out.problems.append(f"chunk at byte {pos}: {last_chunk.reason}")
-                elif op == OP_MESSAGE_INDEX:
-                    mi = _parse(MessageIndex, body)
-                    if last_chunk is None:
-                        raise CorruptRecordError("a message index precedes every chunk")
-                    ch, recs = mi.channel_id, mi.records  # type: ignore[attr-defined]
-                    last_chunk.indexed[ch] = last_chunk.indexed.get(ch, 0) + len(recs)
-                    if sorted(recs) != sorted(last_chunk.index.get(ch, [])):
-                        last_chunk.index_ok = False
-                        if last_chunk.ok:
-                            out.problems.append(
-                                f"message index at byte {pos} does not match its chunk (rebuilt)"
-                            )
-                elif op == OP_SCHEMA:
-                    s = _parse(Schema, body)
-                    out.schemas.setdefault(s.id, s)  # type: ignore[attr-defined]
-                elif op == OP_CHANNEL:
-                    c = _parse(Channel, body)
-                    out.channels.setdefault(c.id, c)  # type: ignore[attr-defined]
-                elif op == OP_MESSAGE and data_end is None:
-                    if len(body) < 22:
-                        raise CorruptRecordError(f"message record at byte {pos} is too short")
-                    (ch,) = struct.unpack_from("<H", body)
-                    out.loose.append(pos)
-                    out.loose_counts[ch] = out.loose_counts.get(ch, 0) + 1
-                elif op == OP_METADATA and data_end is None:
-                    out.metadata.append(_parse(Metadata, body))  # type: ignore[arg-type]
-                    out.metadata_at.append(pos)
-                elif op == OP_ATTACHMENT and data_end is None:
-                    att = _parse(Attachment, body)
-                    (crc,) = struct.unpack_from("<I", body, len(body) - 4)
-                    if crc and zlib.crc32(body[:-4]) != crc:
-                        raise CorruptRecordError(f"attachment at byte {pos} fails its CRC")
-                    out.attachments.append(att)  # type: ignore[arg-type]
-                elif op == OP_DATA_END and n == 4:
-                    _settle(out, last_chunk)
-                    last_chunk = None
-                    data_end = pos
-                    (written_data_crc,) = struct.unpack("<I", body)
-                    summary_start = pos + 9 + n
-                elif op == OP_STATISTICS:
-                    summary_stats = _parse(Statistics, body)  # type: ignore[assignment]
-                elif op == OP_FOOTER and n == 20:
-                    footer = _parse(Footer, body)  # type: ignore[assignment]
-                    if _read_at(fh, pos + 9 + n, 9) != MAGIC or pos + 9 + n + 8 != size:
-                        raise CorruptRecordError("the footer is not followed by the closing magic")
-                    pos += 9 + n
-                    break
-                elif op in SUMMARY_OPS:
-                    pass  # chunk, attachment and metadata indexes, summary offsets: rebuilt
-                else:
-                    raise CorruptRecordError(f"unknown record opcode {op} at byte {pos}")
-            except CorruptRecordError as exc:
-                _settle(out, last_chunk)
-                nxt = _resync(fh, pos + 1, size)
-                if nxt is None:  # nothing that checks follows: the file ends here
-                    out.truncated = True
-                    out.unknown_loss.append(f"the record at byte {pos} and after ({exc})")
-                    break
-                out.problems.append(str(exc))
-                out.unknown_loss.append(f"bytes {pos}-{nxt} (damaged framing)")
-                last_chunk = ChunkCheck(pos, False, "damaged framing")  # owns the next indexes
-                out.chunks.append(last_chunk)
-                if data_end is None:
-                    data_crc = zlib.crc32(_read_at(fh, pos, nxt - pos), data_crc)
-                pos = nxt
-                continue
-            if data_end is None:
-                data_crc = zlib.crc32(head + body, data_crc)
-            pos += 9 + n
-        _settle(out, last_chunk)
-        if footer is None:
+        self.data_crc = zlib.crc32(magic)  # as found: corrections are applied after
+        while self.pos < self.size and not self.done:
+            self._step()
+        _settle(out, self.last_chunk)
+        if self.footer is None:
             out.truncated = True
             out.problems.append("the file has no footer: the recorder did not close it")
             if not out.unknown_loss:  # cut at a record boundary: what followed is unknown
-                out.unknown_loss.append(f"whatever was to follow byte {size}")
-        out.data_crc_written, out.data_crc_found = written_data_crc or 0, data_crc
-        out.data_end = data_end
-        _mend_profile(out)
-        if out.data_crc_ok() is False:
-            where = (
-                ""
-                if any(not c.ok for c in out.chunks) or out.problems
-                else " while every chunk and index checks: a metadata record, attachment, "
-                "schema or channel outside the chunks is damaged (none proven)"
-            )
-            out.problems.append(f"the data section fails its CRC{where}")
-        if footer is not None and summary_start is not None:
-            out.summary_ok = _summary_checks(fh, footer, summary_start, pos)
-            if not out.summary_ok:
-                out.problems.append("the summary section fails its CRC")
-            out.statistics = summary_stats
-    return out
+                out.unknown_loss.append(f"whatever was to follow byte {self.size}")
+        out.data_crc_found = self.data_crc
+        if self.footer is not None and self.summary_start is not None:
+            out.summary_ok = _summary_checks(self.fh, self.footer, self.summary_start, self.pos)
+            out.statistics = self.summary_stats
+            self.summary_checked = True
+
+    def _step(self) -> None:
+        """Read and check the record at ``pos``; on damage, resynchronise past it."""
+        pos, out = self.pos, self.out
+        head = read_at(self.fh, pos, 9)
+        if len(head) < 9:
+            out.truncated = True
+            self.done = True
+            return
+        op, n = struct.unpack("<BQ", head)
+        fits = pos + 9 + n <= self.size and (op == OP_CHUNK or n <= MAX_RECORD)
+        body = read_at(self.fh, pos + 9, n) if fits else b""
+        try:
+            if not fits:
+                raise CorruptRecordError(f"record at byte {pos} runs past the end of the file")
+            self._record(op, n, body)
+        except CorruptRecordError as exc:
+            self._resync(exc)
+            return
+        if self.done:  # the footer: the data section's CRC ended before it
+            self.pos += 9 + n
+            return
+        if out.data_end is None:
+            self.data_crc = zlib.crc32(head + body, self.data_crc)
+        self.pos += 9 + n
+
+    def _record(self, op: int, n: int, body: bytes) -> None:
+        """Check one record and note what it holds (raises CorruptRecordError)."""
+        out, pos = self.out, self.pos
+        in_data = out.data_end is None
+        if op == OP_HEADER and pos == 8:
+            out.profile = parse(Header, body).profile  # type: ignore[attr-defined]
+        elif op == OP_CHUNK:
+            self._chunk(body)
+        elif op == OP_MESSAGE_INDEX:
+            self._message_index(body)
+        elif op in (OP_SCHEMA, OP_CHANNEL):
+            _definition(out, op, body)
+        elif op == OP_MESSAGE and in_data:
+            self._loose_message(body)
+        elif op == OP_METADATA and in_data:
+            out.metadata.append(parse(Metadata, body))  # type: ignore[arg-type]
+            out.metadata_at.append(pos)
+        elif op == OP_ATTACHMENT and in_data:
+            out.attachments.append(_attachment(pos, body))
+        elif op == OP_DATA_END and n == 4:
+            _settle(out, self.last_chunk)
+            self.last_chunk = None
+            out.data_end = pos
+            (out.data_crc_written,) = struct.unpack("<I", body)
+            self.summary_start = pos + 9 + n
+        elif op == OP_STATISTICS:
+            self.summary_stats = parse(Statistics, body)  # type: ignore[assignment]
+        elif op == OP_FOOTER and n == 20:
+            self._footer(n, body)
+        elif op not in SUMMARY_OPS:  # indexes and summary offsets are rebuilt, not read
+            raise CorruptRecordError(f"unknown record opcode {op} at byte {pos}")
+
+    def _chunk(self, body: bytes) -> None:
+        _settle(self.out, self.last_chunk)
+        self.last_chunk = _check_chunk(self.out, self.pos, body)
+        self.out.chunks.append(self.last_chunk)
+        if not self.last_chunk.ok and self.last_chunk.crc_fault is None:
+            self.out.problems.append(f"chunk at byte {self.pos}: {self.last_chunk.reason}")
+
+    def _message_index(self, body: bytes) -> None:
+        mi = parse(MessageIndex, body)
+        chunk = self.last_chunk
+        if chunk is None:
+            raise CorruptRecordError("a message index precedes every chunk")
+        ch, recs = mi.channel_id, mi.records  # type: ignore[attr-defined]
+        chunk.indexed[ch] = chunk.indexed.get(ch, 0) + len(recs)
+        if sorted(recs) != sorted(chunk.index.get(ch, [])):
+            chunk.index_ok = False
+            if chunk.ok:
+                self.out.problems.append(
+                    f"message index at byte {self.pos} does not match its chunk (rebuilt)"
+                )
+
+    def _loose_message(self, body: bytes) -> None:
+        if len(body) < 22:
+            raise CorruptRecordError(f"message record at byte {self.pos} is too short")
+        (ch,) = struct.unpack_from("<H", body)
+        self.out.loose.append(self.pos)
+        self.out.loose_counts[ch] = self.out.loose_counts.get(ch, 0) + 1
+
+    def _footer(self, n: int, body: bytes) -> None:
+        self.footer = parse(Footer, body)  # type: ignore[assignment]
+        end = self.pos + 9 + n
+        if read_at(self.fh, end, 9) != MAGIC or end + 8 != self.size:
+            raise CorruptRecordError("the footer is not followed by the closing magic")
+        self.done = True
+
+    def _resync(self, exc: CorruptRecordError) -> None:
+        """Find the next record that checks after a damaged one; count the gap as unknown."""
+        out, pos = self.out, self.pos
+        _settle(out, self.last_chunk)
+        nxt = _resync(self.fh, pos + 1, self.size)
+        if nxt is None:  # nothing that checks follows: the file ends here
+            out.truncated = True
+            out.unknown_loss.append(f"the record at byte {pos} and after ({exc})")
+            self.done = True
+            return
+        out.problems.append(str(exc))
+        out.unknown_loss.append(f"bytes {pos}-{nxt} (damaged framing)")
+        self.last_chunk = ChunkCheck(pos, False, "damaged framing")  # owns the next indexes
+        out.chunks.append(self.last_chunk)
+        if out.data_end is None:
+            self.data_crc = zlib.crc32(read_at(self.fh, pos, nxt - pos), self.data_crc)
+        self.pos = nxt
+
+
+def _definition(out: Scan, op: int, body: bytes) -> None:
+    """Keep a schema or channel record (the first of each id)."""
+    if op == OP_SCHEMA:
+        s = parse(Schema, body)
+        out.schemas.setdefault(s.id, s)  # type: ignore[attr-defined]
+    else:
+        c = parse(Channel, body)
+        out.channels.setdefault(c.id, c)  # type: ignore[attr-defined]
+
+
+def _attachment(pos: int, body: bytes) -> Attachment:
+    """An attachment record that checks its own CRC (0: not computed)."""
+    att = parse(Attachment, body)
+    (crc,) = struct.unpack_from("<I", body, len(body) - 4)
+    if crc and zlib.crc32(body[:-4]) != crc:
+        raise CorruptRecordError(f"attachment at byte {pos} fails its CRC")
+    return att  # type: ignore[return-value]
 
 
 def _mend_profile(out: Scan) -> None:
@@ -533,7 +467,7 @@ def _summary_checks(fh: BinaryIO, footer: Footer, summary_start: int, footer_end
     if not 8 <= start <= footer_end - 4:  # a damaged footer points outside the file
         return False
     # CRC of the summary section and the footer up to (not including) the CRC field itself
-    data = _read_at(fh, start, footer_end - 4 - start)
+    data = read_at(fh, start, footer_end - 4 - start)
     return zlib.crc32(data) == footer.summary_crc
 
 
@@ -544,7 +478,7 @@ def whole_file_crcs(fh: BinaryIO) -> str | None:
     not checked."""
     fh.seek(0, io.SEEK_END)
     size = fh.tell()
-    tail = _read_at(fh, size - 37, 37) if size >= 8 + 37 else b""
+    tail = read_at(fh, size - 37, 37) if size >= 8 + 37 else b""
     if len(tail) != 37 or tail[29:] != MAGIC or tail[0] != OP_FOOTER:
         return "the file does not end with a footer and the MCAP magic"
     length, summary_start, _, summary_crc = struct.unpack_from("<QQQI", tail, 1)
@@ -552,7 +486,7 @@ def whole_file_crcs(fh: BinaryIO) -> str | None:
     if length != 20 or summary_start > footer_at:
         return "the footer does not parse"
     data_end = (summary_start or footer_at) - 13
-    head = _read_at(fh, data_end, 13) if data_end >= 8 else b""
+    head = read_at(fh, data_end, 13) if data_end >= 8 else b""
     if len(head) != 13 or head[0] != OP_DATA_END or head[1:9] != struct.pack("<Q", 4):
         return "no data end record where the footer says the data section ends"
     (data_crc,) = struct.unpack_from("<I", head, 9)

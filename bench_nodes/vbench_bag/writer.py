@@ -38,6 +38,7 @@ import yaml
 from mcap.writer import CompressionType, Writer
 
 from vbench_bag.errors import RecordingError
+from vbench_bag.layout import mcap_name
 from vbench_bag.msgdefs import schema_text, type_hash
 from vbench_core import contract
 
@@ -81,11 +82,6 @@ def qos_profiles(q: contract.QosSpec) -> list[dict[str, Any]]:
             "avoid_ros_namespace_conventions": False,
         }
     ]
-
-
-def mcap_name(folder: Path) -> Path:
-    """The MCAP file a new bag gets: ``<folder>/<folder name>_0.mcap``."""
-    return folder / f"{folder.name}_0.mcap"
 
 
 @dataclass(frozen=True)
@@ -316,42 +312,3 @@ def fsync_dir(folder: Path) -> None:
             raise
     finally:
         os.close(fd)
-
-
-def bag_files(folder: Path) -> list[Path]:
-    """A bag folder's MCAP files, as rosbag2 finds them: ``metadata.yaml``'s
-    ``relative_file_paths``; a folder without ``metadata.yaml`` (a recorder that died) holds
-    exactly one ``*.mcap``."""
-    meta = folder / "metadata.yaml"
-    if meta.exists():
-        try:
-            info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
-            rel = [str(p) for p in info["relative_file_paths"]]
-        except (OSError, yaml.YAMLError, KeyError, TypeError) as exc:
-            raise RecordingError(f"'{meta}' does not parse as rosbag2 metadata ({exc})") from None
-        files = [folder / r for r in rel]
-        missing = [f for f in files if not f.exists()]
-        if missing:
-            raise RecordingError(f"'{missing[0]}' listed in '{meta}' does not exist")
-        if not files:
-            raise RecordingError(f"'{meta}' lists no file")
-        return files
-    files = sorted(folder.glob("*.mcap"))
-    if not files:
-        raise RecordingError(f"'{folder}' holds no .mcap file")
-    if len(files) > 1:
-        raise RecordingError(f"'{folder}' holds {len(files)} .mcap files and no metadata.yaml")
-    return files
-
-
-def mcap_file(path: Path) -> Path:
-    """The MCAP file of a bag folder (see :func:`bag_files`; one-file bags only), or the file
-    itself."""
-    if path.is_dir():
-        files = bag_files(path)
-        if len(files) > 1:
-            raise RecordingError(f"'{path}' is split into {len(files)} files: not supported")
-        return files[0]
-    if not path.exists():
-        raise RecordingError(f"bag '{path}' not found")
-    return path

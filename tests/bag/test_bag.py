@@ -18,8 +18,9 @@ import yaml
 
 from vbench_bag import cdr
 from vbench_bag import writer as bagmod
+from vbench_bag.layout import mcap_name
 from vbench_bag.scan import scan
-from vbench_bag.writer import BagWriter, mcap_name
+from vbench_bag.writer import BagWriter
 from vbench_core import contract
 
 T0 = 1_800_000_000 * 10**9

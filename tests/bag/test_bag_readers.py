@@ -27,8 +27,9 @@ import yaml
 from mcap.reader import make_reader
 
 from tests.conftest import BIN, REPO, vbench_exe
+from vbench_bag.layout import mcap_file
 from vbench_bag.msgdefs import schema_text
-from vbench_bag.writer import TopicInfo, channel_metadata, mcap_file
+from vbench_bag.writer import TopicInfo, channel_metadata
 from vbench_core import contract
 
 REF = REPO / "bags" / "reference"

@@ -24,6 +24,7 @@ from tests.conftest import REPO, vbench_exe
 from vbench_bag import cdr
 from vbench_bag import recover as recmod
 from vbench_bag import writer as bagmod
+from vbench_bag.layout import mcap_file
 from vbench_bag.reader import STREAMS, BagReadError, load
 from vbench_bag.recover import recover
 from vbench_bag.writer import BagWriter, RecordingError, TopicInfo
@@ -364,7 +365,7 @@ def test_bar_flipped_reference_bag_is_never_completed(tmp_path: Path) -> None:
     src = REF / "air_spring"
     case = tmp_path / "air_spring"
     shutil.copytree(src, case)
-    f = bagmod.mcap_file(case)
+    f = mcap_file(case)
     with open(f, "rb") as fh:
         chunks = sorted(
             make_reader(fh).get_summary().chunk_indexes, key=lambda c: c.chunk_start_offset
@@ -395,7 +396,7 @@ def test_bar_flipped_reference_bag_is_never_completed(tmp_path: Path) -> None:
 
 
 def _count(bag: Path, topic: str) -> int:
-    with open(bagmod.mcap_file(bag), "rb") as fh:
+    with open(mcap_file(bag), "rb") as fh:
         s = make_reader(fh).get_summary()
     ids = [c.id for c in s.channels.values() if c.topic == topic]
     return s.statistics.channel_message_counts.get(ids[0], 0)

@@ -155,7 +155,7 @@ def _bag_tail(bag: Path) -> dict[str, int]:
     from mcap.reader import make_reader
 
     from vbench_bag import cdr
-    from vbench_bag.writer import mcap_file
+    from vbench_bag.layout import mcap_file
 
     last: dict[str, int] = {}
     with open(mcap_file(bag), "rb") as fh:
