@@ -19,7 +19,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from analysis.design import nsga2
+from analysis.design.survival import survive
 
 
 def _best(fn: Callable[[], object], repeats: int) -> float:
@@ -56,8 +56,8 @@ def main(argv: list[str] | None = None) -> int:
     for name, F in cases.items():
         n = len(F) // 2
         cv = np.zeros(len(F))
-        t_c = _best(lambda F=F, n=n, cv=cv: nsga2.survive(F, cv, n, "crowding"), args.repeats)
-        t_p = _best(lambda F=F, n=n, cv=cv: nsga2.survive(F, cv, n, "pruning"), args.repeats)
+        t_c = _best(lambda F=F, n=n, cv=cv: survive(F, cv, n, "crowding"), args.repeats)
+        t_p = _best(lambda F=F, n=n, cv=cv: survive(F, cv, n, "pruning"), args.repeats)
         ref = calc_pcd if F.shape[1] == 2 else calc_mnn
         if ref is not None:
             reps = max(1, args.repeats // 20)
@@ -67,9 +67,9 @@ def main(argv: list[str] | None = None) -> int:
             extra = f"{'-':>10}{'-':>7}"
         print(f"{name:26}{t_c * 1e3:13.2f}{t_p * 1e3:12.2f}{t_p / t_c:7.1f}{extra}")
         if F.shape[1] == 2:  # the hypervolume tie-break: O(1) more per removed point
-            t_h = _best(lambda F=F, n=n, cv=cv: nsga2.survive(F, cv, n, "pruning-hv"), args.repeats)
+            t_h = _best(lambda F=F, n=n, cv=cv: survive(F, cv, n, "pruning-hv"), args.repeats)
             print(f"{'  with pruning-hv':26}{'':13}{t_h * 1e3:12.2f}{t_h / t_c:7.1f}")
-            t_e = _best(lambda F=F, n=n, cv=cv: nsga2.survive(F, cv, n, "even"), args.repeats)
+            t_e = _best(lambda F=F, n=n, cv=cv: survive(F, cv, n, "even"), args.repeats)
             print(f"{'  even (exact cut)':26}{'':13}{t_e * 1e3:12.2f}{t_e / t_c:7.1f}")
     return 0
 

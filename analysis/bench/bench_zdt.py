@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from analysis.design import nsga2, zdt
+from analysis.design.result import Result
 
 PROBLEMS = ("zdt1", "zdt2", "zdt3", "zdt6")
 # ours-<algorithm>[-hv|-pcd|-crowding]: analysis.design.nsga2 with survival "even" (the exact even
@@ -110,7 +111,7 @@ def _run_pymoo(name: str, algo: str, seed: int, cfg: dict[str, Any]) -> tuple[np
 
 def run_ours(
     name: str, algo: str, cfg: dict, seed: int, callback: nsga2.Callback | None = None
-) -> nsga2.Result:
+) -> Result:
     """One run of one of ours (``OURS``) on ZDT ``name`` with the settings ``cfg``."""
     return nsga2.minimize(
         zdt.problem(name),

@@ -19,7 +19,8 @@ from typing import Any
 import numpy as np
 
 from analysis.bench import bench_zdt
-from analysis.design import nsga2, zdt
+from analysis.design import zdt
+from analysis.design.result import Result
 
 
 def _row(algo: str, gen: int, F: np.ndarray, pf: np.ndarray) -> str:
@@ -36,7 +37,7 @@ def profile_ours(algo: str, name: str, cfg: dict[str, Any], seed: int, every: in
     pf = zdt.true_front(name)
     rows: list[str] = []
 
-    def record(res: nsga2.Result) -> None:
+    def record(res: Result) -> None:
         if res.generation % every == 0:
             rows.append(_row(algo, res.generation, res.front()[1], pf))
 

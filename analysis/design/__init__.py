@@ -1,3 +1,5 @@
-"""The design loop (pure numpy/scipy, no ROS): NSGA-II and its improved form (:mod:`.nsga2`,
-:mod:`.pruning`), the ZDT test problems (:mod:`.zdt`), the suspension problem
-(:mod:`.suspension_opt`) and its evaluation on a Dask cluster (:mod:`.dask_eval`)."""
+"""The design loop (pure numpy/scipy, no ROS): NSGA-II and its improved form (:mod:`.nsga2`, the
+loop, built from :mod:`.problem`, :mod:`.operators`, :mod:`.local_search`, :mod:`.survival`,
+:mod:`.pruning`, :mod:`.hypervolume` and :mod:`.result`), the ZDT test problems (:mod:`.zdt`),
+the suspension problem (:mod:`.suspension_opt`) and its evaluation on a Dask cluster
+(:mod:`.dask_eval`)."""

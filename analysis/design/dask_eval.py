@@ -1,8 +1,8 @@
 """Evaluating a population on a Dask cluster (``dask.distributed``).
 
-:class:`DaskEvaluator` is an :data:`analysis.design.nsga2.Evaluator`: it splits a generation's batch
-into row chunks, one task per chunk, runs the problem's function on each in the workers (for the
-suspension problem: ``simulate_batch`` over the chunk), and stacks the results in order. The
+:class:`DaskEvaluator` is an :data:`analysis.design.problem.Evaluator`: it splits a generation's
+batch into row chunks, one task per chunk, runs the problem's function on each in the workers (for
+the suspension problem: ``simulate_batch`` over the chunk), and stacks the results in order. The
 function is sent to the cluster once (``Client.scatter``, broadcast to every worker) rather than
 with every task, so a worker holds one copy of the problem and its roads.
 
@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from analysis.design.nsga2 import ObjectiveFn
+from analysis.design.problem import ObjectiveFn
 from vbench_core.errors import VbenchError
 
 CONNECT_TIMEOUT_S = 20.0

@@ -58,7 +58,9 @@ from typing import Any
 
 import numpy as np
 
-from analysis.design import nsga2
+from analysis.design.hypervolume import hypervolume
+from analysis.design.problem import Problem
+from analysis.design.survival import non_dominated_sort
 from vbench_core.errors import ConfigError
 from vbench_core.indicators import analysis_window
 from vbench_core.playback import played, ramp_samples
@@ -431,10 +433,10 @@ class SuspensionProblem:
 # --- the optimiser's view, progress -----------------------------------------------------------
 
 
-def as_nsga2_problem(problem: SuspensionProblem) -> nsga2.Problem:
+def as_nsga2_problem(problem: SuspensionProblem) -> Problem:
     """The problem for :func:`analysis.design.nsga2.minimize`; its name carries the set-up's
     fingerprint, so a checkpoint of another problem or another road set-up is refused."""
-    return nsga2.Problem(
+    return Problem(
         name=f"{PROBLEM_NAME}-{problem.spec.fingerprint()}",
         fn=problem,
         xl=problem.xl,
@@ -451,8 +453,8 @@ def normalised_hypervolume(F: np.ndarray, G: np.ndarray, reference_F: np.ndarray
     if not feas.any():
         return 0.0
     Fn = np.asarray(F)[feas] / reference_F
-    Fn = Fn[nsga2.non_dominated_sort(Fn) == 0]
-    return nsga2.hypervolume(Fn, np.full(Fn.shape[1], HV_REFERENCE))
+    Fn = Fn[non_dominated_sort(Fn) == 0]
+    return hypervolume(Fn, np.full(Fn.shape[1], HV_REFERENCE))
 
 
 # --- K-means and the compromise rule (section 3.2.2) -------------------------------------------

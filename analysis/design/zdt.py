@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from analysis.design.nsga2 import Problem, hypervolume, non_dominated_sort
+from analysis.design.hypervolume import hypervolume
+from analysis.design.problem import Problem
+from analysis.design.survival import non_dominated_sort
 
 N_VAR = {"zdt1": 30, "zdt2": 30, "zdt3": 30, "zdt6": 10}
 HV_REF = (1.1, 1.1)

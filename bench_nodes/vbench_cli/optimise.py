@@ -207,6 +207,7 @@ def cmd_suspension(args: argparse.Namespace) -> int:
     """Optimise, cluster, choose, round, write; one progress line per generation."""
     from analysis.design import nsga2
     from analysis.design import suspension_opt as so
+    from analysis.design.result import OptimisationError, Result
 
     _check_args(args)
     spec = problem_spec(args)
@@ -214,7 +215,7 @@ def cmd_suspension(args: argparse.Namespace) -> int:
     problem = so.SuspensionProblem(spec)
     nproblem = so.as_nsga2_problem(problem)
     if args.resume is not None:  # refuse a foreign checkpoint before creating the folder
-        saved = nsga2.Result.load(args.resume)
+        saved = Result.load(args.resume)
         why = None
         if saved.problem != nproblem.name:
             why = f"it is a run of problem {saved.problem!r}, not {nproblem.name!r} (this set-up)"
@@ -225,7 +226,7 @@ def cmd_suspension(args: argparse.Namespace) -> int:
         elif saved.survival != args.survival:
             why = f"it is a run with survival {saved.survival!r}, not {args.survival!r}"
         if why:
-            raise nsga2.OptimisationError(f"Cannot resume from '{args.resume}': {why}")
+            raise OptimisationError(f"Cannot resume from '{args.resume}': {why}")
     args.out.mkdir(parents=True, exist_ok=True)
     ckpt = args.out / CHECKPOINT
     ref_f = problem.reference_F
@@ -248,7 +249,7 @@ def cmd_suspension(args: argparse.Namespace) -> int:
         flush=True,
     )
 
-    def progress(res: nsga2.Result) -> None:
+    def progress(res: Result) -> None:
         _save_atomic(res, ckpt)
         hv = so.normalised_hypervolume(res.F, res.G, ref_f)
         n_feas = int(np.sum(np.all(res.G <= 0.0, axis=1)))

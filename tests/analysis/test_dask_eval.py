@@ -12,6 +12,8 @@ import numpy as np
 import pytest
 
 from analysis.design import dask_eval, nsga2, zdt
+from analysis.design.problem import Problem
+from analysis.design.result import Result
 from vbench_cli.main import main
 
 pytest.importorskip("distributed")
@@ -55,7 +57,7 @@ def test_same_run_as_in_process_and_a_dead_worker_is_retried(client: Any, tmp_pa
     np.testing.assert_array_equal(remote.F, local.F)
     # A worker exits while running its chunk: Dask re-runs the chunk, the run is unchanged.
     marker = tmp_path / "died"
-    dying = nsga2.Problem("zdt1", DiesOnce(marker), p.xl, p.xu, n_obj=2)
+    dying = Problem("zdt1", DiesOnce(marker), p.xl, p.xu, n_obj=2)
     again = nsga2.minimize(dying, "improved", pop_size=20, generations=6, seed=4, evaluator=ev)
     assert marker.exists()
     np.testing.assert_array_equal(again.X, local.X)
@@ -128,7 +130,7 @@ def test_scheduler_death_raises_and_the_checkpoint_resumes(tmp_path: Path) -> No
     with quick, dask_eval.local_cluster(1) as c:
         cluster = c.cluster
 
-        def save_then_kill(res: nsga2.Result) -> None:
+        def save_then_kill(res: Result) -> None:
             res.save(ckpt)  # as vbench optimise does after every generation
             if res.generation == 2:
                 cluster.sync(cluster.scheduler.close)
@@ -144,6 +146,6 @@ def test_scheduler_death_raises_and_the_checkpoint_resumes(tmp_path: Path) -> No
                 evaluator=ev,
                 callback=save_then_kill,
             )
-    assert nsga2.Result.load(ckpt).generation == 2
+    assert Result.load(ckpt).generation == 2
     rest = nsga2.minimize(p, "improved", pop_size=20, generations=5, resume=ckpt)
     np.testing.assert_array_equal(rest.X, full.X)

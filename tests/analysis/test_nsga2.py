@@ -9,46 +9,59 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from analysis.design import nsga2, pruning, zdt
-from analysis.design.nsga2 import Problem, Result
+from analysis.design import local_search, nsga2, operators, pruning, zdt
+from analysis.design.hypervolume import hypervolume
+from analysis.design.problem import ObjectiveFn, Problem, pool_evaluator
+from analysis.design.result import OptimisationError, Result
+from analysis.design.survival import (
+    crowding_distance,
+    dominance_matrix,
+    non_dominated_sort,
+    survive,
+    violation,
+)
 
 
 def test_sbx_beta_eq9_at_known_u() -> None:
     # eta = 1: beta = (2u)^(1/2) below u = 0.5, (2(1-u))^(-1/2) above.
-    assert nsga2.sbx_beta(0.25, 1.0) == pytest.approx(np.sqrt(0.5))
-    assert nsga2.sbx_beta(0.75, 1.0) == pytest.approx(np.sqrt(2.0))
-    assert nsga2.sbx_beta(0.5, 20.0) == pytest.approx(1.0)
+    assert operators.sbx_beta(0.25, 1.0) == pytest.approx(np.sqrt(0.5))
+    assert operators.sbx_beta(0.75, 1.0) == pytest.approx(np.sqrt(2.0))
+    assert operators.sbx_beta(0.5, 20.0) == pytest.approx(1.0)
     # eta = 2: P(beta <= 0.5) = P(2u <= 0.125) = 0.0625.
     u = (np.arange(100_000) + 0.5) / 100_000
-    assert np.mean(nsga2.sbx_beta(u, 2.0) <= 0.5) == pytest.approx(0.0625, abs=1e-4)
+    assert np.mean(operators.sbx_beta(u, 2.0) <= 0.5) == pytest.approx(0.0625, abs=1e-4)
 
 
 def test_bounded_sbx_children() -> None:
     far = np.array([-1e12]), np.array([1e12])
-    lo, hi = nsga2.sbx_children(np.array([0.4]), np.array([0.6]), *far, np.array([0.25]), 1.0)
+    lo, hi = operators.sbx_children(np.array([0.4]), np.array([0.6]), *far, np.array([0.25]), 1.0)
     # Far bounds: children 0.5 -/+ beta * 0.1 with beta = sqrt(0.5).
     assert lo[0] == pytest.approx(0.5 - 0.1 * np.sqrt(0.5))
     assert hi[0] == pytest.approx(0.5 + 0.1 * np.sqrt(0.5))
     # Parents on the bounds of [0, 1]: beta = 1 on both sides, alpha = 1, betaq = sqrt(u).
     one = np.array([0.0]), np.array([1.0])
-    lo, hi = nsga2.sbx_children(one[0], one[1], *one, np.array([0.5]), 1.0)
+    lo, hi = operators.sbx_children(one[0], one[1], *one, np.array([0.5]), 1.0)
     assert lo[0] == pytest.approx(0.5 * (1.0 - np.sqrt(0.5)))
     assert hi[0] == pytest.approx(0.5 * (1.0 + np.sqrt(0.5)))
     u = np.linspace(0.001, 0.999, 999)
-    lo, hi = nsga2.sbx_children(np.zeros(999), np.ones(999), np.zeros(999), np.ones(999), u, 20)
+    lo, hi = operators.sbx_children(np.zeros(999), np.ones(999), np.zeros(999), np.ones(999), u, 20)
     assert np.all((lo >= 0.0) & (hi <= 1.0))
 
 
 def test_ndx_spread() -> None:
-    x1, x2 = nsga2.ndx_children(np.array([1.0]), np.array([3.0]), np.array([0.5]), np.array([0.3]))
+    x1, x2 = operators.ndx_children(
+        np.array([1.0]), np.array([3.0]), np.array([0.5]), np.array([0.3])
+    )
     # mid 2, half-spread 1.481 * (1 - 3) * 0.5 / 2 = -0.7405; phi > 0.5 flips the sign.
     assert (x1[0], x2[0]) == pytest.approx((1.2595, 2.7405))
-    x1, x2 = nsga2.ndx_children(np.array([1.0]), np.array([3.0]), np.array([0.5]), np.array([0.7]))
+    x1, x2 = operators.ndx_children(
+        np.array([1.0]), np.array([3.0]), np.array([0.5]), np.array([0.7])
+    )
     assert (x1[0], x2[0]) == pytest.approx((2.7405, 1.2595))
     # Child distance from the midpoint in units of |p1 - p2|/2: 1.481 |N(0,1)|, RMS 1.481.
     rng = np.random.default_rng(3)
     n = 200_000
-    c1, _ = nsga2.ndx_children(
+    c1, _ = operators.ndx_children(
         np.zeros(n), np.full(n, 2.0), np.abs(rng.standard_normal(n)), rng.random(n)
     )
     assert np.sqrt(np.mean((c1 - 1.0) ** 2)) == pytest.approx(1.481, rel=0.01)
@@ -58,72 +71,72 @@ def test_ndx_spread() -> None:
 def test_hybrid_crossover_limits_and_midpoint() -> None:
     p1, p2 = np.array([1.0]), np.array([3.0])
     beta, n_abs, phi = np.array([0.8]), np.array([0.5]), np.array([0.3])
-    sbx = nsga2.hybrid_children(p1, p2, 1.0, beta, n_abs, phi)
+    sbx = operators.hybrid_children(p1, p2, 1.0, beta, n_abs, phi)
     assert (sbx[0][0], sbx[1][0]) == pytest.approx((2.0 - 0.8, 2.0 + 0.8))  # Eq. 8
-    ndx = nsga2.hybrid_children(p1, p2, 0.0, beta, n_abs, phi)
+    ndx = operators.hybrid_children(p1, p2, 0.0, beta, n_abs, phi)
     assert (ndx[0][0], ndx[1][0]) == pytest.approx((1.2595, 2.7405))  # Eqs. 10-11
     # eta = 0.5: spread 0.5 * 0.8 + 0.5 * 1.481 * 0.5 = 0.77025, times Y/2 = -1.
-    mix = nsga2.hybrid_children(p1, p2, 0.5, beta, n_abs, phi)
+    mix = operators.hybrid_children(p1, p2, 0.5, beta, n_abs, phi)
     assert (mix[0][0], mix[1][0]) == pytest.approx((2.0 - 0.77025, 2.0 + 0.77025))
 
 
 def test_eta_schedule_eq15() -> None:
     G = 3000
-    assert nsga2.adaptive_eta(0, G) == pytest.approx(0.229966, abs=1e-6)  # lg 3001 = 3.4773
-    assert nsga2.adaptive_eta(1, G) == pytest.approx(0.229970, abs=1e-6)  # lg 3000
-    assert nsga2.adaptive_eta(1500, G) == pytest.approx(0.240064, abs=1e-6)  # lg 1501
-    assert nsga2.adaptive_eta(G - 9, G) == pytest.approx(0.2 + 1 / (1 + np.e))  # lg 10 = 1
-    assert nsga2.adaptive_eta(G, G) == pytest.approx(0.7)  # lg 1 = 0
-    etas = [nsga2.adaptive_eta(g, G) for g in range(G + 1)]
+    assert operators.adaptive_eta(0, G) == pytest.approx(0.229966, abs=1e-6)  # lg 3001 = 3.4773
+    assert operators.adaptive_eta(1, G) == pytest.approx(0.229970, abs=1e-6)  # lg 3000
+    assert operators.adaptive_eta(1500, G) == pytest.approx(0.240064, abs=1e-6)  # lg 1501
+    assert operators.adaptive_eta(G - 9, G) == pytest.approx(0.2 + 1 / (1 + np.e))  # lg 10 = 1
+    assert operators.adaptive_eta(G, G) == pytest.approx(0.7)  # lg 1 = 0
+    etas = [operators.adaptive_eta(g, G) for g in range(G + 1)]
     assert np.all(np.diff(etas) > 0.0)
     with pytest.raises(ValueError):
-        nsga2.adaptive_eta(G + 1, G)
+        operators.adaptive_eta(G + 1, G)
 
 
 def test_de_threshold_eq17_and_pairs() -> None:
     F1 = np.array([[0.0, 1.0], [0.05, 0.95], [0.1, 0.9], [0.9, 0.1], [1.0, 0.0]])
     # D = (1, 1), |F1| = 5: delta = 2 * 1 / 4 = 0.5 in both objectives.
-    assert nsga2.de_threshold(F1) == pytest.approx([0.5, 0.5])
+    assert local_search.de_threshold(F1) == pytest.approx([0.5, 0.5])
     # Only the gap 0.1 -> 0.9 exceeds it; found along f1 and f2, reported once.
-    np.testing.assert_array_equal(nsga2.de_pairs(F1), [[2, 3]])
+    np.testing.assert_array_equal(local_search.de_pairs(F1), [[2, 3]])
     even = np.column_stack([np.linspace(0, 1, 6), np.linspace(1, 0, 6)])
-    assert len(nsga2.de_pairs(even)) == 0
+    assert len(local_search.de_pairs(even)) == 0
 
 
 def test_crowding_distance_hand_made_front() -> None:
     F = np.array([[3.0, 1.0], [0.0, 5.0], [4.0, 0.0], [1.0, 3.0]])
-    d = nsga2.crowding_distance(F)
+    d = crowding_distance(F)
     assert np.isinf(d[1]) and np.isinf(d[2])  # the extremes of both objectives
     # (1, 3): (3 - 0)/4 + (5 - 1)/5 = 1.55;  (3, 1): (4 - 1)/4 + (3 - 0)/5 = 1.35
     assert d[3] == pytest.approx(1.55)
     assert d[0] == pytest.approx(1.35)
-    assert np.all(np.isinf(nsga2.crowding_distance(F[:2])))
+    assert np.all(np.isinf(crowding_distance(F[:2])))
 
 
 def test_non_dominated_sort_ranks() -> None:
     F = np.array([[1, 5], [2, 3], [4, 1], [3, 4], [5, 5], [2, 3], [4, 2]], dtype=float)
-    np.testing.assert_array_equal(nsga2.non_dominated_sort(F), [0, 0, 0, 1, 2, 0, 1])
+    np.testing.assert_array_equal(non_dominated_sort(F), [0, 0, 0, 1, 2, 0, 1])
 
 
 def test_constraint_domination() -> None:
     F = np.array([[0.0, 0.0], [5.0, 5.0], [1.0, 1.0], [9.0, 9.0]])
-    cv = nsga2.violation(np.array([[0.3, -1.0], [0.0, -2.0], [0.1, 0.1], [-1.0, 0.0]]))
+    cv = violation(np.array([[0.3, -1.0], [0.0, -2.0], [0.1, 0.1], [-1.0, 0.0]]))
     np.testing.assert_allclose(cv, [0.3, 0.0, 0.2, 0.0])
-    d = nsga2.dominance_matrix(F, cv)
+    d = dominance_matrix(F, cv)
     assert d[1, 0] and not d[0, 1]  # feasible beats infeasible with better objectives
     assert d[2, 0] and not d[0, 2]  # smaller violation wins among infeasible points
     assert d[1, 3]  # Pareto dominance among feasible points
-    np.testing.assert_array_equal(nsga2.non_dominated_sort(F, cv), [3, 0, 2, 1])
+    np.testing.assert_array_equal(non_dominated_sort(F, cv), [3, 0, 2, 1])
 
 
 def test_hypervolume_known_fronts() -> None:
-    assert nsga2.hypervolume(np.array([[0.5, 0.5]]), (1.0, 1.0)) == pytest.approx(0.25)
+    assert hypervolume(np.array([[0.5, 0.5]]), (1.0, 1.0)) == pytest.approx(0.25)
     # Two boxes 1.1 x 0.1 overlapping in 0.1 x 0.1; a dominated point and one beyond the
     # reference point add nothing.
     F = np.array([[0.0, 1.0], [1.0, 0.0], [1.0, 1.0], [1.2, -1.0]])
-    assert nsga2.hypervolume(F, (1.1, 1.1)) == pytest.approx(0.21)
+    assert hypervolume(F, (1.1, 1.1)) == pytest.approx(0.21)
     F3 = np.array([[0.0, 0.0, 0.5], [0.5, 0.5, 0.0]])
-    assert nsga2.hypervolume(F3, (1.0, 1.0, 1.0)) == pytest.approx(0.5 + 0.25 - 0.125)
+    assert hypervolume(F3, (1.0, 1.0, 1.0)) == pytest.approx(0.5 + 0.25 - 0.125)
     # Analytic ZDT fronts at (1.1, 1.1): 1.21 - int(1 - sqrt f) = 1.21 - 1/3, 1.21 - 2/3.
     assert zdt.hv(zdt.true_front("zdt1")) == pytest.approx(1.21 - 1 / 3, abs=1e-4)
     assert zdt.hv(zdt.true_front("zdt2")) == pytest.approx(1.21 - 2 / 3, abs=1e-4)
@@ -133,7 +146,7 @@ def test_true_fronts() -> None:
     for name in ("zdt1", "zdt2", "zdt3", "zdt6"):
         pf = zdt.true_front(name)
         assert pf.shape == (10_000, 2)
-        assert np.all(nsga2.non_dominated_sort(pf[::10]) == 0)
+        assert np.all(non_dominated_sort(pf[::10]) == 0)
     pf3 = zdt.true_front("zdt3")
     assert pf3[:, 1].min() == pytest.approx(-0.7733, abs=1e-3)  # known ZDT3 front bottom
     assert np.sum(np.diff(pf3[:, 0]) > 0.05) == 4  # five disconnected pieces
@@ -206,7 +219,7 @@ def test_same_seed_same_result_and_evaluator_hook() -> None:
             pop_size=20,
             generations=15,
             seed=7,
-            evaluator=nsga2.pool_evaluator(ex, 3),
+            evaluator=pool_evaluator(ex, 3),
         )
     np.testing.assert_array_equal(a.X, d.X)
     with ProcessPoolExecutor(2) as ex:  # the ZDT functions pickle
@@ -216,7 +229,7 @@ def test_same_seed_same_result_and_evaluator_hook() -> None:
             pop_size=20,
             generations=3,
             seed=7,
-            evaluator=nsga2.pool_evaluator(ex, 2),
+            evaluator=pool_evaluator(ex, 2),
         )
     f = nsga2.minimize(p, "improved", pop_size=20, generations=3, seed=7)
     np.testing.assert_array_equal(e.X, f.X)
@@ -254,10 +267,10 @@ def test_resume_refuses_another_problem(tmp_path: Path) -> None:
         nsga2.minimize(zdt.problem("zdt2"), pop_size=10, generations=4, resume=ckpt)
     with pytest.raises(ValueError, match="algorithm 'nsga2', not 'improved'"):
         nsga2.minimize(zdt.problem("zdt1"), "improved", pop_size=10, generations=4, resume=ckpt)
-    with pytest.raises(nsga2.OptimisationError, match="Could not read checkpoint"):
+    with pytest.raises(OptimisationError, match="Could not read checkpoint"):
         nsga2.minimize(zdt.problem("zdt1"), pop_size=10, resume=tmp_path / "missing.npz")
     (tmp_path / "junk.npz").write_bytes(b"PK\x03\x04 not a zip")
-    with pytest.raises(nsga2.OptimisationError, match=r"Could not read checkpoint .*junk\.npz"):
+    with pytest.raises(OptimisationError, match=r"Could not read checkpoint .*junk\.npz"):
         nsga2.minimize(zdt.problem("zdt1"), pop_size=10, resume=tmp_path / "junk.npz")
 
 
@@ -265,9 +278,9 @@ def test_mutation_within_bounds() -> None:
     rng = np.random.default_rng(0)
     X = rng.random((200, 5))
     xl, xu = np.zeros(5), np.ones(5)
-    Y = nsga2.polynomial_mutation(X, xl, xu, 1.0, 20.0, rng)
+    Y = operators.polynomial_mutation(X, xl, xu, 1.0, 20.0, rng)
     assert np.all((Y >= 0.0) & (Y <= 1.0)) and not np.array_equal(X, Y)
-    np.testing.assert_array_equal(nsga2.polynomial_mutation(X, xl, xu, 0.0, 20.0, rng), X)
+    np.testing.assert_array_equal(operators.polynomial_mutation(X, xl, xu, 0.0, 20.0, rng), X)
 
 
 def test_zdt_and_metrics_match_pymoo() -> None:
@@ -330,11 +343,11 @@ LINE_F = np.column_stack([LINE, 1.0 - LINE])
 def test_pruning_recomputes_the_neighbours_one_pass_crowding_does_not() -> None:
     # One pass: f1 gaps between neighbours 0.45, 0.27, 0.34, 0.53 -> the two lowest, 0.45 and
     # 0.47, both go: f1 gaps of the rest 0.2, 0.59, 0.21.
-    keep, _, _ = nsga2.survive(LINE_F, np.zeros(6), 4, "crowding")
+    keep, _, _ = survive(LINE_F, np.zeros(6), 4, "crowding")
     np.testing.assert_array_equal(LINE[keep], [0.0, 0.2, 0.79, 1.0])
     # Pruning: 0.45 goes (0.27); then 0.2's gap is 0.47 - 0 = 0.47, 0.47's is 0.79 - 0.2 = 0.59,
     # 0.79's 1 - 0.47 = 0.53: 0.2 goes. Gaps of the rest 0.47, 0.32, 0.21.
-    keep, rank, crowd = nsga2.survive(LINE_F, np.zeros(6), 4, "pruning")
+    keep, rank, crowd = survive(LINE_F, np.zeros(6), 4, "pruning")
     np.testing.assert_array_equal(LINE[keep], [0.0, 0.47, 0.79, 1.0])
     np.testing.assert_array_equal(rank, 0)
     # Crowding among the survivors: 2 * (0.79 - 0) and 2 * (1 - 0.47), extremes infinite.
@@ -376,13 +389,13 @@ def test_hv_tiebreak_removes_the_neighbour_behind_the_front() -> None:
     # Crowding of the survivors as pruning's: A, E infinite; C (0.7 - 0) + (1 - 0.3) = 1.4,
     # D (1 - 0.45) + (0.55 - 0) = 1.1.
     np.testing.assert_allclose(c, [np.inf, 0.0, 1.4, 1.1, np.inf])
-    keep, _, crowd = nsga2.survive(BEHIND_F, np.zeros(5), 4, "pruning-hv")
+    keep, _, crowd = survive(BEHIND_F, np.zeros(5), 4, "pruning-hv")
     np.testing.assert_array_equal(keep, [0, 2, 3, 4])
     np.testing.assert_allclose(crowd, [np.inf, 1.4, 1.1, np.inf])
     # Larger hypervolume left than pruning leaves (reference (1.1, 1.1)).
     k_pcd, _ = pruning.prune_pcd(BEHIND_F, 1)
     ref = (1.1, 1.1)
-    assert nsga2.hypervolume(BEHIND_F[keep], ref) > nsga2.hypervolume(BEHIND_F[k_pcd], ref)
+    assert hypervolume(BEHIND_F[keep], ref) > hypervolume(BEHIND_F[k_pcd], ref)
 
 
 def test_hv_tiebreak_keeps_pruning_where_the_neighbour_contributes_more() -> None:
@@ -401,13 +414,13 @@ def test_hv_tiebreak_keeps_pruning_where_the_neighbour_contributes_more() -> Non
 def test_two_objective_cuts_are_for_two_objectives(survival: str) -> None:
     rng = np.random.default_rng(4)
     F = rng.random((30, 3))
-    F = F[nsga2.non_dominated_sort(F) == 0]
+    F = F[non_dominated_sort(F) == 0]
     prune = {"pruning-hv": pruning.prune_pcd_hv, "even": pruning.prune_even}[survival]
     with pytest.raises(ValueError, match="two objectives"):
         prune(F, 2)
     # In survival, three objectives fall back to the M-nearest-neighbour pruning of "pruning".
-    a = nsga2.survive(F, np.zeros(len(F)), len(F) - 3, "pruning")
-    b = nsga2.survive(F, np.zeros(len(F)), len(F) - 3, survival)
+    a = survive(F, np.zeros(len(F)), len(F) - 3, "pruning")
+    b = survive(F, np.zeros(len(F)), len(F) - 3, survival)
     for x, y in zip(a, b, strict=True):
         np.testing.assert_array_equal(x, y)
 
@@ -471,15 +484,15 @@ def test_tournament_plays_everyone_twice() -> None:
     crowd = np.array([1.0, 5.0, 2.0, 1.0, 1.0, 1.0])
     rng = np.random.default_rng(4)
     for _ in range(50):
-        w = nsga2.tournament(rank, crowd, 6, rng)
+        w = operators.tournament(rank, crowd, 6, rng)
         counts = np.bincount(w, minlength=6)
         assert counts[0] == 2  # the best plays twice and always wins
         assert counts[4] + counts[5] <= 2  # the worst two win only against each other
         # With a strict order the worst plays twice and never wins (draws with replacement
         # would let it win whenever it met itself).
-        strict = nsga2.tournament(np.arange(6), crowd, 6, rng)
+        strict = operators.tournament(np.arange(6), crowd, 6, rng)
         assert np.bincount(strict, minlength=6)[0] == 2 and 5 not in strict
-    assert len(nsga2.tournament(rank, crowd, 20, rng)) == 20
+    assert len(operators.tournament(rank, crowd, 20, rng)) == 20
 
 
 def test_hybrid_uses_the_bounded_sbx_spread() -> None:
@@ -488,17 +501,17 @@ def test_hybrid_uses_the_bounded_sbx_spread() -> None:
     rng = np.random.default_rng(0)
     P1, P2 = rng.random((500, 10)) * 0.02, rng.random((500, 10))
     xl, xu = np.zeros(10), np.ones(10)
-    a = nsga2.crossover(P1, P2, xl, xu, 1.0, 20.0, np.random.default_rng(1))
-    b = nsga2.crossover(P1, P2, xl, xu, 1.0, 20.0, np.random.default_rng(1), hybrid_eta=1.0)
+    a = operators.crossover(P1, P2, xl, xu, 1.0, 20.0, np.random.default_rng(1))
+    b = operators.crossover(P1, P2, xl, xu, 1.0, 20.0, np.random.default_rng(1), hybrid_eta=1.0)
     np.testing.assert_allclose(a[0], b[0], rtol=0, atol=1e-15)
     np.testing.assert_allclose(a[1], b[1], rtol=0, atol=1e-15)
     assert np.mean(np.vstack(a) == 0.0) < 1e-3
     # Unclipped, the old reading (beta of Eq. 9 whatever the bounds) leaves the box.
     u = rng.random((500, 10))
     y1, y2 = np.minimum(P1, P2), np.maximum(P1, P2)
-    lo_old, _ = nsga2.hybrid_children(y1, y2, 1.0, nsga2.sbx_beta(u, 20.0), u, u)
-    lo_new, _ = nsga2.hybrid_children(
-        y1, y2, 1.0, nsga2.sbx_betaq(y1, y2, xl, xu, u, 20.0)[0], u, u
+    lo_old, _ = operators.hybrid_children(y1, y2, 1.0, operators.sbx_beta(u, 20.0), u, u)
+    lo_new, _ = operators.hybrid_children(
+        y1, y2, 1.0, operators.sbx_betaq(y1, y2, xl, xu, u, 20.0)[0], u, u
     )
     assert np.mean(lo_old < 0.0) > 0.01 and np.all(lo_new >= -1e-15)
 
@@ -536,7 +549,7 @@ def test_offspring_are_distinct_from_each_other_and_the_parents() -> None:
 def test_every_generation_spends_n_evaluations_in_one_batch() -> None:
     sizes: list[int] = []
 
-    def counting(fn: nsga2.ObjectiveFn, X: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+    def counting(fn: ObjectiveFn, X: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         sizes.append(len(X))
         return fn(X)
 
@@ -564,7 +577,7 @@ def test_survival_options_and_resume_refuses_the_other(tmp_path: Path) -> None:
     assert not np.array_equal(a.X, b.X)
     b.save(tmp_path / "b.npz")
     assert Result.load(tmp_path / "b.npz").survival == "pruning"
-    with pytest.raises(nsga2.OptimisationError, match="survival 'pruning', not 'crowding'"):
+    with pytest.raises(OptimisationError, match="survival 'pruning', not 'crowding'"):
         nsga2.minimize(
             p,
             "improved",
@@ -578,7 +591,7 @@ def test_survival_options_and_resume_refuses_the_other(tmp_path: Path) -> None:
     c = nsga2.minimize(p, "improved", pop_size=20, generations=10, seed=3, survival="pruning-hv")
     c.save(tmp_path / "c.npz")
     assert Result.load(tmp_path / "c.npz").survival == "pruning-hv"
-    with pytest.raises(nsga2.OptimisationError, match="'pruning-hv', not 'pruning'"):
+    with pytest.raises(OptimisationError, match="'pruning-hv', not 'pruning'"):
         nsga2.minimize(p, "improved", pop_size=20, generations=12, resume=tmp_path / "c.npz")
 
 

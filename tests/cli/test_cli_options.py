@@ -497,7 +497,7 @@ def clusters(folder: Path) -> dict[str, np.ndarray]:
 
 
 def test_algorithm_and_survival_change_the_run_and_are_recorded(designs: dict) -> None:
-    from analysis.design.nsga2 import Result
+    from analysis.design.result import Result
 
     default = Result.load(designs["default"] / "resume.npz")
     classic = Result.load(designs["comfort"] / "resume.npz")
