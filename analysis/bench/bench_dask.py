@@ -18,7 +18,7 @@ import time
 
 import numpy as np
 
-from analysis.design import dask_eval
+from analysis.design import dask_eval, problem_spec
 from analysis.design import suspension_opt as so
 
 
@@ -41,7 +41,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", default="1,2", help="local cluster sizes to time")
     ap.add_argument("--config", help="problem YAML (suspension_opt.load_problem_spec)")
     args = ap.parse_args(argv)
-    spec = so.load_problem_spec(args.config) if args.config else so.ProblemSpec()
+    spec = (
+        problem_spec.load_problem_spec(args.config) if args.config else problem_spec.ProblemSpec()
+    )
     problem = so.SuspensionProblem(spec)
     rng = np.random.default_rng(0)
     X = problem.xl + rng.random((args.pop, problem.n_var)) * (problem.xu - problem.xl)

@@ -165,9 +165,9 @@ def _number_list(text: str, flag: str) -> tuple[float, ...]:
 def problem_spec(args: argparse.Namespace) -> Any:
     """The problem of ``--config`` (or the default), with ``--roads``, ``--speeds-kmh`` and
     ``--sprung-mass-kg`` applied."""
-    from analysis.design import suspension_opt as so
+    from analysis.design.problem_spec import ProblemSpec, check_spec, load_problem_spec
 
-    spec = so.load_problem_spec(args.config) if args.config else so.ProblemSpec()
+    spec = load_problem_spec(args.config) if args.config else ProblemSpec()
     road = spec.road
     if args.roads is not None:
         road = replace(road, seeds=tuple(range(road.seeds[0], road.seeds[0] + args.roads)))
@@ -176,7 +176,7 @@ def problem_spec(args: argparse.Namespace) -> Any:
     spec = replace(spec, road=road)
     if args.sprung_mass_kg is not None:
         spec = replace(spec, sprung_masses_kg=_number_list(args.sprung_mass_kg, "--sprung-mass-kg"))
-    so.check_spec(spec, "command line")
+    check_spec(spec, "command line")
     return spec
 
 
@@ -302,7 +302,10 @@ def _fmt_f(f: np.ndarray) -> str:
 
 def finish(problem: Any, res: Any, out: Path, k: int, seed: int, priority: str = "balanced") -> str:
     """Cluster the final front, choose, round, write the four outputs; returns a summary."""
+    from analysis.design import design_files, rounding
     from analysis.design import suspension_opt as so
+    from analysis.design.compromise import TYRE_TOLERANCE, compromise, kmeans, normalise
+    from analysis.design.problem_spec import VARIABLES
 
     feas = np.all(res.G <= 0.0, axis=1)
     if not feas.any():
@@ -313,22 +316,22 @@ def finish(problem: Any, res: Any, out: Path, k: int, seed: int, priority: str =
     F = ev.F
     ref_f = problem.reference_F
     k_eff = min(k, len(F))
-    Fn = so.normalise(F)
-    cl = so.kmeans(Fn, k_eff, seed)
-    tyre_limit = (1.0 + so.TYRE_TOLERANCE) * ref_f[2]
-    comp = so.compromise(F, cl.labels, cl.centres, Fn, tyre_limit, priority)
+    Fn = normalise(F)
+    cl = kmeans(Fn, k_eff, seed)
+    tyre_limit = (1.0 + TYRE_TOLERANCE) * ref_f[2]
+    comp = compromise(F, cl.labels, cl.centres, Fn, tyre_limit, priority)
     x_best = X[comp.index]
-    corners = so.grid_corners(x_best, problem.spec.bounds)
+    corners = rounding.grid_corners(x_best, problem.spec.bounds)
     ev_c = problem.evaluate(corners)
-    pick = so.best_grid_corner(corners, ev_c.F, ev_c.G, F, tyre_limit)
+    pick = rounding.best_grid_corner(corners, ev_c.F, ev_c.G, F, tyre_limit)
     if pick is None:  # no feasible corner: the nearest grid point, reported as infeasible
-        x_round = so.round_design(x_best, problem.spec.bounds, problem.spec.wall_margin_mm)
+        x_round = rounding.round_design(x_best, problem.spec.bounds, problem.spec.wall_margin_mm)
     else:
         x_round = corners[pick]
     ev_r = problem.evaluate(x_round[None, :])
-    so.write_front_csv(out / "front.csv", X, F, ev.peak_deflection_m, cl.labels)
-    so.write_clusters_csv(out / "clusters.csv", cl, comp, X, F, ref_f)
-    so.plot_front(out / "front.png", F, cl.labels, ref_f, comp.index, ev_r.F[0])
+    design_files.write_front_csv(out / "front.csv", X, F, ev.peak_deflection_m, cl.labels)
+    design_files.write_clusters_csv(out / "clusters.csv", cl, comp, X, F, ref_f)
+    design_files.plot_front(out / "front.png", F, cl.labels, ref_f, comp.index, ev_r.F[0])
     rel, rel_r = F[comp.index] / ref_f, ev_r.F[0] / ref_f
     header = "\n".join(
         [
@@ -339,7 +342,7 @@ def finish(problem: Any, res: Any, out: Path, k: int, seed: int, priority: str =
             "rounded to Table 7's grid (V0 0.5 L, d2 and d1 5 mm, dz and dj 0.5 mm): of its "
             f"{len(corners)} neighbouring grid corners, the best feasible by the same rule.",
             "Front point: "
-            + ", ".join(f"{n} {v:.4g}" for n, v in zip(so.VARIABLES, x_best, strict=True)),
+            + ", ".join(f"{n} {v:.4g}" for n, v in zip(VARIABLES, x_best, strict=True)),
             "On the optimisation roads, relative to hp_original: front point "
             + "/".join(f"{v:.3f}" for v in rel)
             + ", rounded "
@@ -352,7 +355,7 @@ def finish(problem: Any, res: Any, out: Path, k: int, seed: int, priority: str =
             f"{res.generation} generations.",
         ]
     )
-    text = so.design_yaml(x_round, problem.base, header)
+    text = design_files.design_yaml(x_round, problem.base, header)
     with (out / "chosen.yaml").open("x") as fh:
         fh.write(text)
     lines = [f"front: {len(F)} designs; clusters (mean objectives / hp_original):"]
@@ -365,7 +368,7 @@ def finish(problem: Any, res: Any, out: Path, k: int, seed: int, priority: str =
         )
     lines.append(
         "chosen: "
-        + ", ".join(f"{n} {v:.4g}" for n, v in zip(so.VARIABLES, x_best, strict=True))
+        + ", ".join(f"{n} {v:.4g}" for n, v in zip(VARIABLES, x_best, strict=True))
         + " -> rounded "
         + ", ".join(f"{v:g}" for v in x_round)
     )

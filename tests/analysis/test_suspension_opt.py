@@ -13,14 +13,17 @@ from typing import Any
 import numpy as np
 import pytest
 
-from analysis.design import nsga2
+from analysis.design import design_files, nsga2, problem_spec, rounding
 from analysis.design import suspension_opt as so
+from analysis.design.compromise import compromise, kmeans, normalise
+from analysis.design.problem import Problem
+from analysis.design.result import Result
 from tests.conftest import vbench_exe
 from vbench_cli.main import main
 from vbench_core.errors import ConfigError
 from vbench_physics.suspension import load_suspension
 
-SHORT = so.RoadSetup(duration_s=8.0, seeds=(3,))
+SHORT = problem_spec.RoadSetup(duration_s=8.0, seeds=(3,))
 TABLE1 = [2.5, 63.0, 35.0, 3.0, 3.0]
 TABLE7_IMPROVED = [3.98, 79.37, 43.27, 5.56, 4.49]
 TABLE7_FINAL = [4.0, 80.0, 45.0, 5.5, 4.5]
@@ -28,7 +31,7 @@ TABLE7_FINAL = [4.0, 80.0, 45.0, 5.5, 4.5]
 
 @pytest.fixture(scope="module")
 def problem() -> so.SuspensionProblem:
-    return so.SuspensionProblem(so.ProblemSpec(road=SHORT))
+    return so.SuspensionProblem(problem_spec.ProblemSpec(road=SHORT))
 
 
 def short_config(tmp_path: Path, extra: str = "") -> Path:
@@ -93,10 +96,10 @@ def test_deflection_constraint_is_the_peak_against_a_third_of_the_stroke(
 def test_bad_bounds_in_a_config_name_the_variable(tmp_path: Path) -> None:
     p = short_config(tmp_path, "bounds:\n  d2_mm: [90, 55]\n")
     with pytest.raises(ConfigError, match=r"d2_mm.*lower 90 is not below upper 55"):
-        so.load_problem_spec(p)
+        problem_spec.load_problem_spec(p)
     q = short_config(tmp_path, "bounds:\n  d3_mm: [1, 2]\n")
     with pytest.raises(ConfigError, match=r"bounds\.d3_mm"):
-        so.load_problem_spec(q)
+        problem_spec.load_problem_spec(q)
 
 
 # --- common random numbers --------------------------------------------------------------------
@@ -109,7 +112,7 @@ def test_same_x_gives_identical_objectives(problem: so.SuspensionProblem) -> Non
     np.testing.assert_array_equal(F1, F2)
     np.testing.assert_array_equal(G1, G2)
     # a second problem with the same set-up regenerates the very same roads
-    F3, _ = so.SuspensionProblem(so.ProblemSpec(road=SHORT))(X)
+    F3, _ = so.SuspensionProblem(problem_spec.ProblemSpec(road=SHORT))(X)
     np.testing.assert_array_equal(F1, F3)
 
 
@@ -125,9 +128,13 @@ def test_every_individual_sees_the_same_road(problem: so.SuspensionProblem) -> N
 
 
 def test_realisations_are_pooled_as_one_record() -> None:
-    two = so.SuspensionProblem(so.ProblemSpec(road=so.RoadSetup(duration_s=8.0, seeds=(3, 4))))
-    a = so.SuspensionProblem(so.ProblemSpec(road=SHORT))
-    b = so.SuspensionProblem(so.ProblemSpec(road=so.RoadSetup(duration_s=8.0, seeds=(4,))))
+    two = so.SuspensionProblem(
+        problem_spec.ProblemSpec(road=problem_spec.RoadSetup(duration_s=8.0, seeds=(3, 4)))
+    )
+    a = so.SuspensionProblem(problem_spec.ProblemSpec(road=SHORT))
+    b = so.SuspensionProblem(
+        problem_spec.ProblemSpec(road=problem_spec.RoadSetup(duration_s=8.0, seeds=(4,)))
+    )
     # equal windows: the pooled RMS is the root of the mean of the two mean squares
     expect = np.sqrt((a.reference_F**2 + b.reference_F**2) / 2.0)
     np.testing.assert_allclose(two.reference_F, expect, rtol=1e-12)
@@ -139,8 +146,8 @@ def test_speeds_and_masses_average_the_conditions_and_take_the_worst_constraint(
     X = np.array([TABLE1, [6.0, 70.0, 30.0, 8.0, 4.0]])
     one = {
         (m, v): so.SuspensionProblem(
-            so.ProblemSpec(
-                road=so.RoadSetup(duration_s=8.0, seeds=(3,), speeds_kmh=(v,)),
+            problem_spec.ProblemSpec(
+                road=problem_spec.RoadSetup(duration_s=8.0, seeds=(3,), speeds_kmh=(v,)),
                 sprung_masses_kg=(m,),
             )
         ).evaluate(X)
@@ -148,8 +155,8 @@ def test_speeds_and_masses_average_the_conditions_and_take_the_worst_constraint(
         for v in (10.0, 20.0)
     }
     both = so.SuspensionProblem(
-        so.ProblemSpec(
-            road=so.RoadSetup(duration_s=8.0, seeds=(3,), speeds_kmh=(10.0, 20.0)),
+        problem_spec.ProblemSpec(
+            road=problem_spec.RoadSetup(duration_s=8.0, seeds=(3,), speeds_kmh=(10.0, 20.0)),
             sprung_masses_kg=(2400.0, 1650.0),
         )
     )
@@ -162,7 +169,7 @@ def test_speeds_and_masses_average_the_conditions_and_take_the_worst_constraint(
     np.testing.assert_array_equal(ev.peak_deflection_m, peak)
     assert len(both.roads) == 2 and len(both.vehicles) == 2
     # hp_original at 1650 kg: P0 / Ps = 12 MPa / 16.92 MPa (hand: 1650 * 9.80665 / A_rod + 1 atm)
-    lo = so.SuspensionProblem(so.ProblemSpec(road=SHORT, sprung_masses_kg=(1650.0,)))
+    lo = so.SuspensionProblem(problem_spec.ProblemSpec(road=SHORT, sprung_masses_kg=(1650.0,)))
     g = lo.evaluate_values([dict(lo.base.values)]).G[0, 2]
     assert g == pytest.approx(0.709 - 1.0, abs=1e-3)
     # Table 7's final design cannot carry it: 1650 * 9.80665 / (pi/4 * 45 mm^2) + 1 atm
@@ -203,25 +210,25 @@ def optimise_args(extra: list[str]) -> Any:
 
 
 def test_rounding_reproduces_table_7() -> None:
-    np.testing.assert_array_equal(so.round_design(TABLE7_IMPROVED), TABLE7_FINAL)
+    np.testing.assert_array_equal(rounding.round_design(TABLE7_IMPROVED), TABLE7_FINAL)
 
 
 def test_rounding_keeps_bounds_and_the_wall_margin() -> None:
     # the nearest steps 50 / 55 would leave a 5 mm wall: the rod steps down to 45
     np.testing.assert_array_equal(
-        so.round_design([7.2, 56.0, 48.0, 2.9, 9.1]), [7.0, 55.0, 45.0, 3.0, 9.0]
+        rounding.round_design([7.2, 56.0, 48.0, 2.9, 9.1]), [7.0, 55.0, 45.0, 3.0, 9.0]
     )
 
 
 def test_written_yaml_loads_and_equals_the_rounded_design(tmp_path: Path) -> None:
     base = load_suspension("hp_original")
-    x = so.round_design([5.23, 71.9, 38.2, 6.74, 3.26])
+    x = rounding.round_design([5.23, 71.9, 38.2, 6.74, 3.26])
     path = tmp_path / "chosen.yaml"
-    path.write_text(so.design_yaml(x, base, "test design\nsecond line"))
+    path.write_text(design_files.design_yaml(x, base, "test design\nsecond line"))
     s = load_suspension(path)
-    np.testing.assert_array_equal(so.design_of(s.values), x)
+    np.testing.assert_array_equal(problem_spec.design_of(s.values), x)
     assert s.values["bore_diameter_m"] == 0.07 and s.values["precharge_volume_m3"] == 0.005
-    changed = {so.YAML_KEYS[n][0] for n in so.VARIABLES}
+    changed = {problem_spec.YAML_KEYS[n][0] for n in problem_spec.VARIABLES}
     assert {k: v for k, v in s.values.items() if k not in changed} == {
         k: v for k, v in base.values.items() if k not in changed
     }
@@ -239,11 +246,11 @@ def test_kmeans_recovers_three_blobs() -> None:
         [m + 0.03 * rng.standard_normal((n, 3)) for m, n in zip(means, sizes, strict=True)]
     )
     truth = np.repeat(np.arange(3), sizes)
-    c = so.kmeans(X, 3, seed=4)
+    c = kmeans(X, 3, seed=4)
     np.testing.assert_array_equal(c.labels, truth)  # numbered by the first coordinate
     np.testing.assert_allclose(c.centres, means, atol=0.02)
     # another seed: the same partition and numbering
-    np.testing.assert_array_equal(so.kmeans(X, 3, seed=11).labels, truth)
+    np.testing.assert_array_equal(kmeans(X, 3, seed=11).labels, truth)
 
 
 def hand_front() -> tuple[np.ndarray, np.ndarray]:
@@ -266,20 +273,20 @@ def hand_front() -> tuple[np.ndarray, np.ndarray]:
 
 def test_compromise_on_a_hand_made_front() -> None:
     F, labels = hand_front()
-    Fn = so.normalise(F)
+    Fn = normalise(F)
     centres = np.array([Fn[labels == j].mean(axis=0) for j in range(3)])
     # balanced: nearest the ideal acceleration/deflection, its middle member
-    c = so.compromise(F, labels, centres, Fn, tyre_limit_n=2750.0)
+    c = compromise(F, labels, centres, Fn, tyre_limit_n=2750.0)
     assert (c.cluster, c.index) == (1, 4)
     np.testing.assert_array_equal(c.admissible, [True, True, False])
     # comfort first: the softest cluster, its middle member
-    c = so.compromise(F, labels, centres, Fn, 2750.0, priority="comfort")
+    c = compromise(F, labels, centres, Fn, 2750.0, priority="comfort")
     assert (c.cluster, c.index) == (0, 1)
     # the tyre premise removes the soft cluster when its load is too large
-    c = so.compromise(F, labels, centres, Fn, 2350.0, priority="comfort")
+    c = compromise(F, labels, centres, Fn, 2350.0, priority="comfort")
     assert (c.cluster, c.index) == (1, 4)
     # no limit: the cluster with the largest tyre load is the one excluded
-    c = so.compromise(F, labels, centres, Fn, priority="comfort")
+    c = compromise(F, labels, centres, Fn, priority="comfort")
     np.testing.assert_array_equal(c.admissible, [True, True, False])
     assert c.cluster == 0
 
@@ -342,7 +349,7 @@ def test_cli_refuses_a_resume_file_of_another_problem(
         g = 1.0 + 9.0 * X[:, 1:].mean(axis=1)
         return np.column_stack([X[:, 0], g * (1.0 - np.sqrt(X[:, 0] / g))]), None
 
-    toy = nsga2.Problem("zdt1", zdt1, np.zeros(5), np.ones(5), n_obj=2)
+    toy = Problem("zdt1", zdt1, np.zeros(5), np.ones(5), n_obj=2)
     ckpt = tmp_path / "zdt1.npz"
     nsga2.minimize(toy, pop_size=8, generations=1, seed=0).save(ckpt)
     rc, _, err = vb(
@@ -415,10 +422,10 @@ def test_cli_run_writes_everything_refuses_overwrite_and_resumes(
     for name in ("front.csv", "front.png", "clusters.csv", "chosen.yaml", "resume.npz"):
         assert (out / name).stat().st_size > 0, name
     chosen = load_suspension(out / "chosen.yaml")
-    x = so.design_of(chosen.values)
-    np.testing.assert_allclose(x, so.round_design(x), atol=1e-9)  # on the grid
+    x = problem_spec.design_of(chosen.values)
+    np.testing.assert_allclose(x, rounding.round_design(x), atol=1e-9)  # on the grid
     front = np.genfromtxt(out / "front.csv", delimiter=",", names=True)
-    assert set(so.VARIABLES + so.OBJECTIVES) <= set(front.dtype.names)
+    assert set(problem_spec.VARIABLES + so.OBJECTIVES) <= set(front.dtype.names)
     # a second run into the same folder is refused, and leaves the files alone
     before = (out / "front.csv").read_bytes()
     rc, _, err = vb(
@@ -458,7 +465,7 @@ def test_cli_run_writes_everything_refuses_overwrite_and_resumes(
         "3/4",
         "4/4",
     ]
-    assert nsga2.Result.load(out2 / "resume.npz").generation == 4
+    assert Result.load(out2 / "resume.npz").generation == 4
 
 
 def test_installed_vbench_prints_one_line_and_exits_2(tmp_path: Path) -> None:

@@ -5,18 +5,19 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from analysis.design import problem_spec, rounding
 from analysis.design import suspension_opt as so
 from vbench_physics import hydropneumatic, limits
 from vbench_physics.suspension import SuspensionConfig
 
-SHORT = so.RoadSetup(duration_s=8.0, seeds=(3,))
+SHORT = problem_spec.RoadSetup(duration_s=8.0, seeds=(3,))
 TABLE1 = [2.5, 63.0, 35.0, 3.0, 3.0]
 THIN_ROD = [7.0, 70.0, 25.0, 9.0, 3.0]  # the first wave's hp_vbench_nsga2: 48 MPa static
 
 
 @pytest.fixture(scope="module")
 def problem() -> so.SuspensionProblem:
-    return so.SuspensionProblem(so.ProblemSpec(road=SHORT))
+    return so.SuspensionProblem(problem_spec.ProblemSpec(road=SHORT))
 
 
 def test_limit_constraints_are_the_limit_margins(problem: so.SuspensionProblem) -> None:
@@ -30,7 +31,7 @@ def test_limit_constraints_are_the_limit_margins(problem: so.SuspensionProblem) 
     bad = {n for n, g in zip(names, ev.G[1, 3:], strict=True) if g > 0}
     assert {"rated_pressure", "accumulator_ratio", "rod_buckling"} <= bad
     # the static pressure alone is 23 536 / (pi 0.025^2 / 4) + p_atm = 48.05 MPa
-    v = so.values_of(THIN_ROD, problem.base)
+    v = problem_spec.values_of(THIN_ROD, problem.base)
     ps, _, _ = hydropneumatic.static_state(v, 2400.0, 9.80665)
     assert ps == pytest.approx(48.05e6, rel=1e-3)
     assert ev.G[1, 3] >= (ps - hydropneumatic.P_ATM_PA) / 31.5e6 - 1.0
@@ -55,13 +56,13 @@ def test_limit_constraints_are_the_limit_margins(problem: so.SuspensionProblem) 
 def test_grid_corners_bracket_the_point() -> None:
     """Table 7's improved column: each variable's grid step below and above, 2^5 corners; a
     variable already on the grid has one value; bounds clip."""
-    c = so.grid_corners([3.98, 79.37, 43.27, 5.56, 4.49])
+    c = rounding.grid_corners([3.98, 79.37, 43.27, 5.56, 4.49])
     assert c.shape == (32, 5)
     for i, vals in enumerate(([3.5, 4.0], [75.0, 80.0], [40.0, 45.0], [5.5, 6.0], [4.0, 4.5])):
         assert sorted(set(c[:, i])) == vals
-    on_grid = so.grid_corners([4.0, 80.0, 45.0, 5.5, 4.5])
+    on_grid = rounding.grid_corners([4.0, 80.0, 45.0, 5.5, 4.5])
     assert on_grid.shape == (1, 5)
-    clipped = so.grid_corners([7.0, 90.0, 20.0, 9.0, 3.0])
+    clipped = rounding.grid_corners([7.0, 90.0, 20.0, 9.0, 3.0])
     assert clipped.shape == (1, 5)
 
 
@@ -78,8 +79,8 @@ def test_best_grid_corner_applies_the_compromise_rule() -> None:
         ]
     )
     G = np.array([[0.1, -1.0], [-0.1, -1.0], [-0.2, -0.5], [-1.0, -1.0]])
-    assert so.best_grid_corner(np.zeros((4, 5)), F, G, front, 6600.0) == 2  # tie: lower accel
-    assert so.best_grid_corner(np.zeros((4, 5)), F, G, front, None) == 3
-    assert so.best_grid_corner(np.zeros((1, 5)), F[:1], G[:1], front, 6600.0) is None
+    assert rounding.best_grid_corner(np.zeros((4, 5)), F, G, front, 6600.0) == 2  # tie: lower accel
+    assert rounding.best_grid_corner(np.zeros((4, 5)), F, G, front, None) == 3
+    assert rounding.best_grid_corner(np.zeros((1, 5)), F[:1], G[:1], front, 6600.0) is None
     # no corner within the tyre limit: the feasible one with the least tyre load
-    assert so.best_grid_corner(np.zeros((4, 5)), F, G, front, 4000.0) == 1
+    assert rounding.best_grid_corner(np.zeros((4, 5)), F, G, front, 4000.0) == 1

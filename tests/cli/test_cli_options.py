@@ -520,7 +520,7 @@ def test_k_sets_the_number_of_clusters(designs: dict) -> None:
 def test_priority_picks_the_cluster_its_rule_names(designs: dict) -> None:
     """Same front (same algorithm and seed): 'comfort' takes the admissible cluster of lowest
     mean acceleration, 'balanced' the one whose normalised (accel, deflection) centre is
-    nearest (0, 0) (section 3.2.2, analysis.design.suspension_opt.compromise)."""
+    nearest (0, 0) (section 3.2.2, analysis.design.compromise.compromise)."""
     comfort, balanced = clusters(designs["comfort"]), clusters(designs["balanced"])
     for col in ("size", "rms_accel_mps2", "rms_deflection_m", "admissible"):
         np.testing.assert_array_equal(comfort[col], balanced[col])
