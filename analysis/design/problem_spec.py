@@ -68,6 +68,10 @@ class ProblemSpec:
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
+TOP_KEYS = ("bounds", "wall_margin_mm", "road", "base_suspension", "sprung_masses_kg")
+"""The keys a problem YAML may have at its top level."""
+
+
 def load_problem_spec(path: str | Path) -> ProblemSpec:
     """Read a problem YAML: optional ``bounds: {V0_L: [lo, hi], ...}``, ``wall_margin_mm``,
     ``base_suspension`` and ``road: {duration_s, fs_hz, seeds, ...}`` (RoadSetup's fields).
@@ -83,12 +87,30 @@ def load_problem_spec(path: str | Path) -> ProblemSpec:
         data = {}
     if not isinstance(data, dict):
         raise ConfigError(f"{src}: expected a mapping of keys to values")
-    top = {"bounds", "wall_margin_mm", "road", "base_suspension", "sprung_masses_kg"}
-    unknown = sorted(set(data) - top)
+    unknown = sorted(set(data) - set(TOP_KEYS))
     if unknown:
         raise ConfigError(f"{src}: unknown key '{unknown[0]}'")
+    bounds = _read_bounds(data.get("bounds", {}) or {}, src)
+    road = _read_road(data.get("road", {}) or {}, src)
+    masses = data.get("sprung_masses_kg", [])
+    masses = _positive_list(masses, f"{src}: key 'sprung_masses_kg'") if masses else ()
+    margin = data.get("wall_margin_mm", WALL_MARGIN_MM)
+    if not _is_number(margin) or margin < 0:
+        raise ConfigError(f"{src}: key 'wall_margin_mm' must be a number >= 0")
+    spec = ProblemSpec(
+        bounds=bounds,
+        wall_margin_mm=float(margin),
+        road=road,
+        base_suspension=str(data.get("base_suspension", "hp_original")),
+        sprung_masses_kg=masses,
+    )
+    check_spec(spec, src)
+    return spec
+
+
+def _read_bounds(given: object, src: str) -> tuple[tuple[float, float], ...]:
+    """Table 3's bounds with the YAML's ``bounds`` section applied (Table 3 units)."""
     bounds = [list(b) for b in TABLE3_BOUNDS]
-    given = data.get("bounds", {}) or {}
     if not isinstance(given, dict):
         raise ConfigError(f"{src}: key 'bounds' must map variable names to [lower, upper]")
     for name, b in given.items():
@@ -97,7 +119,11 @@ def load_problem_spec(path: str | Path) -> ProblemSpec:
         if not (isinstance(b, list) and len(b) == 2 and all(_is_number(v) for v in b)):
             raise ConfigError(f"{src}: key 'bounds.{name}' must be [lower, upper] (numbers)")
         bounds[VARIABLES.index(name)] = [float(b[0]), float(b[1])]
-    road_data = data.get("road", {}) or {}
+    return tuple((lo, hi) for lo, hi in bounds)
+
+
+def _read_road(road_data: object, src: str) -> RoadSetup:
+    """The YAML's ``road`` section: RoadSetup's fields, each checked (units as in RoadSetup)."""
     if not isinstance(road_data, dict):
         raise ConfigError(f"{src}: key 'road' must be a mapping")
     fields = RoadSetup.__dataclass_fields__
@@ -106,14 +132,7 @@ def load_problem_spec(path: str | Path) -> ProblemSpec:
         raise ConfigError(f"{src}: unknown key 'road.{bad[0]}'")
     road_kw: dict[str, Any] = dict(road_data)
     for key, v in road_kw.items():
-        if key == "road_class":
-            if not isinstance(v, str):
-                raise ConfigError(f"{src}: key 'road.road_class' must be a letter A-H")
-        elif key == "fs_hz":
-            if not isinstance(v, int) or isinstance(v, bool) or v <= 0:
-                raise ConfigError(f"{src}: key 'road.fs_hz' must be a positive integer (Hz)")
-        elif key not in ("seeds", "speeds_kmh") and (not _is_number(v) or v <= 0):
-            raise ConfigError(f"{src}: key 'road.{key}' must be a number > 0")
+        _check_road_value(key, v, src)
     if "seeds" in road_kw:
         seeds = road_kw["seeds"]
         if not (isinstance(seeds, list) and seeds and all(isinstance(s, int) for s in seeds)):
@@ -123,20 +142,19 @@ def load_problem_spec(path: str | Path) -> ProblemSpec:
         road_kw["speeds_kmh"] = _positive_list(
             road_kw["speeds_kmh"], f"{src}: key 'road.speeds_kmh'"
         )
-    masses = data.get("sprung_masses_kg", [])
-    masses = _positive_list(masses, f"{src}: key 'sprung_masses_kg'") if masses else ()
-    margin = data.get("wall_margin_mm", WALL_MARGIN_MM)
-    if not _is_number(margin) or margin < 0:
-        raise ConfigError(f"{src}: key 'wall_margin_mm' must be a number >= 0")
-    spec = ProblemSpec(
-        bounds=tuple((lo, hi) for lo, hi in bounds),
-        wall_margin_mm=float(margin),
-        road=RoadSetup(**road_kw),
-        base_suspension=str(data.get("base_suspension", "hp_original")),
-        sprung_masses_kg=masses,
-    )
-    check_spec(spec, src)
-    return spec
+    return RoadSetup(**road_kw)
+
+
+def _check_road_value(key: str, v: object, src: str) -> None:
+    """Check one scalar of the ``road`` section (the lists ``seeds`` and ``speeds_kmh``: apart)."""
+    if key == "road_class":
+        if not isinstance(v, str):
+            raise ConfigError(f"{src}: key 'road.road_class' must be a letter A-H")
+    elif key == "fs_hz":
+        if not isinstance(v, int) or isinstance(v, bool) or v <= 0:
+            raise ConfigError(f"{src}: key 'road.fs_hz' must be a positive integer (Hz)")
+    elif key not in ("seeds", "speeds_kmh") and (not _is_number(v) or v <= 0):
+        raise ConfigError(f"{src}: key 'road.{key}' must be a number > 0")
 
 
 def _positive_list(v: object, what: str) -> tuple[float, ...]:
