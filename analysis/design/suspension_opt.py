@@ -37,28 +37,29 @@ Choices made here (the paper does not state them):
   each its margin ``value / allowed - 1``, with the limits taken from the base strut's YAML.
 * Normalised front (progress hypervolume): objectives divided by those of ``hp_original`` on the
   same roads; reference point 2 in each (twice the original strut).
-* Compromise rule (section 3.2.2), see :func:`compromise`; rounding (Table 7's last column), see
-  :data:`ROUNDING_GRID` and :func:`best_grid_corner` (the neighbouring grid corners of the
-  chosen point are evaluated and the best feasible one by the same rule is kept).
+* Compromise rule (section 3.2.2), see :func:`.compromise.compromise`; rounding (Table 7's last
+  column), see :data:`.rounding.ROUNDING_GRID` and :func:`.rounding.best_grid_corner` (the
+  neighbouring grid corners of the chosen point are evaluated and the best feasible one by the
+  same rule is kept).
 
-Pure numpy; the simulation is :func:`vbench_physics.model.simulate_batch` (numba, parallel over
-individuals). The writers at the end do the file I/O (matplotlib only in :func:`plot_front`).
+The variables, bounds, roads and the problem YAML are :mod:`.problem_spec`; this module is the
+problem: evaluation, objectives and constraints. Pure numpy; the simulation is
+:func:`vbench_physics.model.simulate_batch` (numba, parallel over individuals). The files a run
+writes are :mod:`.design_files` (matplotlib only in :func:`.design_files.plot_front`).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import hashlib
-import json
-import math
-from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field
-from pathlib import Path
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from analysis.design import nsga2
+from analysis.design.hypervolume import hypervolume
+from analysis.design.problem import Problem
+from analysis.design.problem_spec import PROBLEM_NAME, VARIABLES, ProblemSpec, check_spec, values_of
+from analysis.design.survival import non_dominated_sort
 from vbench_core.errors import ConfigError
 from vbench_core.indicators import analysis_window
 from vbench_core.playback import played, ramp_samples
@@ -68,18 +69,6 @@ from vbench_physics.model import simulate_batch
 from vbench_physics.suspension import SuspensionConfig, load_suspension
 from vbench_physics.vehicle import Actuator, Vehicle, load_actuator, load_vehicle
 
-PROBLEM_NAME = "suspension"
-VARIABLES = ("V0_L", "d2_mm", "d1_mm", "dz_mm", "dj_mm")
-# decision variable -> (suspension YAML key, factor from the variable's unit to SI)
-YAML_KEYS = {
-    "V0_L": ("precharge_volume_m3", 1e-3),
-    "d2_mm": ("bore_diameter_m", 1e-3),
-    "d1_mm": ("piston_rod_diameter_m", 1e-3),
-    "dz_mm": ("orifice_4_diameter_m", 1e-3),
-    "dj_mm": ("orifice_6_7_diameter_m", 1e-3),
-}
-TABLE3_BOUNDS = ((2.5, 7.0), (55.0, 90.0), (20.0, 50.0), (3.0, 9.0), (3.0, 9.0))
-"""Table 3: lower and upper limit of each variable, in the units of :data:`VARIABLES`."""
 OBJECTIVES = ("rms_accel_mps2", "rms_deflection_m", "rms_tire_load_n")
 LIMIT_CONSTRAINTS = (
     "rated_pressure",
@@ -94,169 +83,9 @@ CONSTRAINTS = (
     "precharge_below_static",
     *LIMIT_CONSTRAINTS,
 )
-WALL_MARGIN_MM = 10.0
-ROUNDING_GRID = (0.5, 5.0, 5.0, 0.5, 0.5)
-"""Manufacturable steps (Table 7, last column): accumulator 0.5 L, bore and rod 5 mm, orifices
-0.5 mm (drill sizes). Rounding Table 7's "improved NSGA-II" column to this grid gives its
-"final design" column exactly (3.98 -> 4.0 L, 79.37 -> 80, 43.27 -> 45, 5.56 -> 5.5,
-4.49 -> 4.5 mm)."""
 HV_REFERENCE = 2.0
-TYRE_TOLERANCE = 0.10
-"""Section 3.2.2's "tyre dynamic load does not increase significantly": at most 10 % above the
-reference strut (Sun et al. [34]: +10 % tyre dynamic load is +50 % road damage)."""
 UNSIMULATED_F = 1e12
 """Objective placeholder of a design the strut model refuses (always infeasible by (1) or (3))."""
-
-
-@dataclass(frozen=True)
-class RoadSetup:
-    """The common road realisations every individual sees (speeds km/h, durations s, rate Hz):
-    each seed at each speed."""
-
-    road_class: str = "D"
-    speeds_kmh: tuple[float, ...] = (40.0,)
-    highpass_hz: float = 0.1
-    duration_s: float = 60.0
-    fs_hz: int = 500
-    seeds: tuple[int, ...] = (101, 102)
-    ramp_s: float = 2.0
-    settle_s: float = 5.0
-
-
-@dataclass(frozen=True)
-class ProblemSpec:
-    """Bounds (Table 3 units), wall margin (mm), the roads, the strut the rest comes from, and
-    the sprung masses (kg) the design must carry (empty: the vehicle's own, Table 1's 2400 kg)."""
-
-    bounds: tuple[tuple[float, float], ...] = TABLE3_BOUNDS
-    wall_margin_mm: float = WALL_MARGIN_MM
-    road: RoadSetup = field(default_factory=RoadSetup)
-    base_suspension: str = "hp_original"
-    sprung_masses_kg: tuple[float, ...] = ()
-
-    def fingerprint(self) -> str:
-        """A short hash of everything that defines the problem (for resume files)."""
-        text = json.dumps({"problem": PROBLEM_NAME, **asdict(self)}, sort_keys=True)
-        return hashlib.sha256(text.encode()).hexdigest()[:16]
-
-
-def load_problem_spec(path: str | Path) -> ProblemSpec:
-    """Read a problem YAML: optional ``bounds: {V0_L: [lo, hi], ...}``, ``wall_margin_mm``,
-    ``base_suspension`` and ``road: {duration_s, fs_hz, seeds, ...}`` (RoadSetup's fields).
-
-    Raises:
-        ConfigError: naming the file and the key (unknown keys, lower bound above upper, ...).
-    """
-    from vbench_core.yamlconfig import read_yaml
-
-    data, _ = read_yaml(path, "problem")
-    src = f"problem file '{path}'"
-    if data is None:
-        data = {}
-    if not isinstance(data, dict):
-        raise ConfigError(f"{src}: expected a mapping of keys to values")
-    top = {"bounds", "wall_margin_mm", "road", "base_suspension", "sprung_masses_kg"}
-    unknown = sorted(set(data) - top)
-    if unknown:
-        raise ConfigError(f"{src}: unknown key '{unknown[0]}'")
-    bounds = [list(b) for b in TABLE3_BOUNDS]
-    given = data.get("bounds", {}) or {}
-    if not isinstance(given, dict):
-        raise ConfigError(f"{src}: key 'bounds' must map variable names to [lower, upper]")
-    for name, b in given.items():
-        if name not in VARIABLES:
-            raise ConfigError(f"{src}: key 'bounds.{name}' is not one of {', '.join(VARIABLES)}")
-        if not (isinstance(b, list) and len(b) == 2 and all(_is_number(v) for v in b)):
-            raise ConfigError(f"{src}: key 'bounds.{name}' must be [lower, upper] (numbers)")
-        bounds[VARIABLES.index(name)] = [float(b[0]), float(b[1])]
-    road_data = data.get("road", {}) or {}
-    if not isinstance(road_data, dict):
-        raise ConfigError(f"{src}: key 'road' must be a mapping")
-    fields = RoadSetup.__dataclass_fields__
-    bad = sorted(set(road_data) - set(fields))
-    if bad:
-        raise ConfigError(f"{src}: unknown key 'road.{bad[0]}'")
-    road_kw: dict[str, Any] = dict(road_data)
-    for key, v in road_kw.items():
-        if key == "road_class":
-            if not isinstance(v, str):
-                raise ConfigError(f"{src}: key 'road.road_class' must be a letter A-H")
-        elif key == "fs_hz":
-            if not isinstance(v, int) or isinstance(v, bool) or v <= 0:
-                raise ConfigError(f"{src}: key 'road.fs_hz' must be a positive integer (Hz)")
-        elif key not in ("seeds", "speeds_kmh") and (not _is_number(v) or v <= 0):
-            raise ConfigError(f"{src}: key 'road.{key}' must be a number > 0")
-    if "seeds" in road_kw:
-        seeds = road_kw["seeds"]
-        if not (isinstance(seeds, list) and seeds and all(isinstance(s, int) for s in seeds)):
-            raise ConfigError(f"{src}: key 'road.seeds' must be a non-empty list of integers")
-        road_kw["seeds"] = tuple(seeds)
-    if "speeds_kmh" in road_kw:
-        road_kw["speeds_kmh"] = _positive_list(
-            road_kw["speeds_kmh"], f"{src}: key 'road.speeds_kmh'"
-        )
-    masses = data.get("sprung_masses_kg", [])
-    masses = _positive_list(masses, f"{src}: key 'sprung_masses_kg'") if masses else ()
-    margin = data.get("wall_margin_mm", WALL_MARGIN_MM)
-    if not _is_number(margin) or margin < 0:
-        raise ConfigError(f"{src}: key 'wall_margin_mm' must be a number >= 0")
-    spec = ProblemSpec(
-        bounds=tuple((lo, hi) for lo, hi in bounds),
-        wall_margin_mm=float(margin),
-        road=RoadSetup(**road_kw),
-        base_suspension=str(data.get("base_suspension", "hp_original")),
-        sprung_masses_kg=masses,
-    )
-    check_spec(spec, src)
-    return spec
-
-
-def _positive_list(v: object, what: str) -> tuple[float, ...]:
-    if not (isinstance(v, list | tuple) and v and all(_is_number(x) and x > 0 for x in v)):
-        raise ConfigError(f"{what} must be a non-empty list of numbers > 0")
-    return tuple(float(x) for x in v)
-
-
-def _is_number(v: object) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
-
-
-def check_spec(spec: ProblemSpec, src: str = "problem") -> None:
-    """Bounds finite, positive, lower < upper; a road with at least one realisation.
-
-    Raises:
-        ConfigError: naming the variable or key.
-    """
-    if len(spec.bounds) != len(VARIABLES):
-        raise ConfigError(f"{src}: expected bounds for {len(VARIABLES)} variables")
-    for name, (lo, hi) in zip(VARIABLES, spec.bounds, strict=True):
-        if not (math.isfinite(lo) and math.isfinite(hi) and lo > 0.0):
-            raise ConfigError(f"{src}: bounds of '{name}' must be finite and > 0")
-        if lo >= hi:
-            raise ConfigError(f"{src}: bounds of '{name}': lower {lo:g} is not below upper {hi:g}")
-    r = spec.road
-    if not r.seeds or any(s < 0 for s in r.seeds):
-        raise ConfigError(f"{src}: key 'road.seeds' must be a non-empty list of integers >= 0")
-    if not r.speeds_kmh or not all(_is_number(v) and v > 0 for v in r.speeds_kmh):
-        raise ConfigError(f"{src}: key 'road.speeds_kmh' must be a non-empty list of numbers > 0")
-    if not all(_is_number(m) and m > 0 for m in spec.sprung_masses_kg):
-        raise ConfigError(f"{src}: key 'sprung_masses_kg' must be a list of numbers > 0")
-    if not r.duration_s > r.settle_s:
-        raise ConfigError(f"{src}: key 'road.duration_s' must exceed the {r.settle_s:g} s settle")
-
-
-def values_of(x: Sequence[float], base: SuspensionConfig) -> dict[str, Any]:
-    """The base strut's YAML values with the five design variables of ``x`` (SI units)."""
-    v = dict(base.values)
-    for name, xi in zip(VARIABLES, x, strict=True):
-        key, scale = YAML_KEYS[name]
-        v[key] = float(xi) * scale
-    return v
-
-
-def design_of(values: dict[str, Any]) -> np.ndarray:
-    """Inverse of :func:`values_of`: the decision vector of a strut's values (Table 3 units)."""
-    return np.array([values[YAML_KEYS[n][0]] / YAML_KEYS[n][1] for n in VARIABLES])
 
 
 @dataclass(frozen=True)
@@ -431,10 +260,10 @@ class SuspensionProblem:
 # --- the optimiser's view, progress -----------------------------------------------------------
 
 
-def as_nsga2_problem(problem: SuspensionProblem) -> nsga2.Problem:
+def as_nsga2_problem(problem: SuspensionProblem) -> Problem:
     """The problem for :func:`analysis.design.nsga2.minimize`; its name carries the set-up's
     fingerprint, so a checkpoint of another problem or another road set-up is refused."""
-    return nsga2.Problem(
+    return Problem(
         name=f"{PROBLEM_NAME}-{problem.spec.fingerprint()}",
         fn=problem,
         xl=problem.xl,
@@ -451,351 +280,5 @@ def normalised_hypervolume(F: np.ndarray, G: np.ndarray, reference_F: np.ndarray
     if not feas.any():
         return 0.0
     Fn = np.asarray(F)[feas] / reference_F
-    Fn = Fn[nsga2.non_dominated_sort(Fn) == 0]
-    return nsga2.hypervolume(Fn, np.full(Fn.shape[1], HV_REFERENCE))
-
-
-# --- K-means and the compromise rule (section 3.2.2) -------------------------------------------
-
-
-def normalise(F: np.ndarray) -> np.ndarray:
-    """Min-max scaling of each objective over the front to [0, 1] (a constant column -> 0);
-    section 3.2.2's "standardization of spatial distance" before clustering."""
-    F = np.asarray(F, dtype=float)
-    lo, hi = F.min(axis=0), F.max(axis=0)
-    span = np.where(hi > lo, hi - lo, 1.0)
-    return (F - lo) / span
-
-
-@dataclass(frozen=True)
-class Clusters:
-    """K-means result: label per point, centres (k, n_obj) in the clustered space, inertia."""
-
-    labels: np.ndarray
-    centres: np.ndarray
-    inertia: float
-
-
-def kmeans(
-    Fn: np.ndarray, k: int = 3, seed: int = 0, n_init: int = 10, max_iter: int = 300
-) -> Clusters:
-    """Lloyd's algorithm with k-means++ seeding, best of ``n_init`` starts (least inertia).
-
-    Clusters are numbered by increasing first coordinate of their centre (for the front:
-    acceleration), so the labels do not depend on the random starts.
-
-    Raises:
-        ValueError: if there are fewer points than clusters.
-    """
-    X = np.asarray(Fn, dtype=float)
-    n = X.shape[0]
-    if k < 1 or n < k:
-        raise ValueError(f"k-means needs at least k = {k} points, got {n}")
-    rng = np.random.default_rng(seed)
-    best: Clusters | None = None
-    for _ in range(n_init):
-        c = _kmeanspp(X, k, rng)
-        labels = np.zeros(n, dtype=np.int64)
-        for it in range(max_iter):
-            d2 = ((X[:, None, :] - c[None, :, :]) ** 2).sum(axis=2)
-            new = np.argmin(d2, axis=1)
-            for j in range(k):
-                members = new == j
-                if not members.any():  # re-seed an empty cluster at the farthest point
-                    far = int(np.argmax(d2[np.arange(n), new]))
-                    new[far] = j
-                    members = new == j
-                c[j] = X[members].mean(axis=0)
-            if it > 0 and np.array_equal(new, labels):
-                break
-            labels = new
-        inertia = float(((X - c[labels]) ** 2).sum())
-        if best is None or inertia < best.inertia - 1e-12:
-            best = Clusters(labels.copy(), c.copy(), inertia)
-    assert best is not None
-    order = np.lexsort(best.centres.T[::-1])
-    rank = np.empty(k, dtype=np.int64)
-    rank[order] = np.arange(k)
-    return Clusters(rank[best.labels], best.centres[order], best.inertia)
-
-
-def _kmeanspp(X: np.ndarray, k: int, rng: np.random.Generator) -> np.ndarray:
-    c = [X[rng.integers(X.shape[0])]]
-    for _ in range(1, k):
-        d2 = np.min(((X[:, None, :] - np.array(c)[None]) ** 2).sum(axis=2), axis=1)
-        total = d2.sum()
-        i = rng.choice(X.shape[0], p=d2 / total) if total > 0 else rng.integers(X.shape[0])
-        c.append(X[i])
-    return np.array(c, dtype=float)
-
-
-@dataclass(frozen=True)
-class Compromise:
-    """The chosen cluster, its members' mean objectives (SI units), and the chosen point."""
-
-    cluster: int
-    index: int
-    centre_objectives: np.ndarray
-    admissible: np.ndarray
-
-
-PRIORITIES = ("balanced", "comfort")
-
-
-def compromise(
-    F: np.ndarray,
-    labels: np.ndarray,
-    centres_n: np.ndarray,
-    Fn: np.ndarray,
-    tyre_limit_n: float | None = None,
-    priority: str = "balanced",
-) -> Compromise:
-    """Section 3.2.2's choice of a design on the clustered front.
-
-    1. Premise, "the tyre dynamic load does not increase significantly": a cluster is admissible
-       if its mean tyre load (objective 2, N) is at most ``tyre_limit_n`` (the CLI passes the
-       original strut's value +10 %, :data:`TYRE_TOLERANCE`); with no limit, the cluster with
-       the largest mean tyre load is excluded ("should not be too large"). If no cluster is
-       admissible, the one with the least mean tyre load is taken.
-    2. Of the admissible clusters, with ``priority="balanced"`` (default): the one whose centre
-       is nearest the ideal point (0, 0) of the normalised acceleration and deflection (the
-       paper clusters these two "to minimize the objective function of the two", and reads its
-       radar chart as "farther from the intersection of the axes is worse"); ties go to the
-       lower acceleration (ride comfort has the highest priority). With ``"comfort"``: the
-       lowest mean acceleration, ties to the lower deflection (a strict reading of the
-       priority order, which picks the softest cluster).
-    3. "The centre point of the cluster was selected": the member nearest the cluster's centre
-       in the normalised space ``Fn`` (a front point, so a real design).
-
-    Args:
-        F: front objectives (n, 3), SI units. labels: cluster of each point.
-        centres_n: cluster centres in the normalised space. Fn: the normalised front.
-        tyre_limit_n: largest admissible mean tyre dynamic load (N), or None.
-        priority: "balanced" or "comfort".
-    """
-    if priority not in PRIORITIES:
-        raise ValueError(f"priority must be one of {PRIORITIES}, got {priority!r}")
-    F = np.asarray(F, dtype=float)
-    k = centres_n.shape[0]
-    centre_objectives = np.array([F[labels == j].mean(axis=0) for j in range(k)])
-    tyre = centre_objectives[:, 2]
-    if tyre_limit_n is not None:
-        adm = tyre <= tyre_limit_n
-    else:
-        adm = np.ones(k, dtype=bool)
-        if k > 1 and tyre.max() > tyre.min():
-            adm[int(np.argmax(tyre))] = False
-    if not adm.any():
-        adm = tyre == tyre.min()
-    cand = np.flatnonzero(adm)
-    acc, defl = centre_objectives[cand, 0], centre_objectives[cand, 1]
-    if priority == "balanced":
-        dist = np.hypot(centres_n[cand, 0], centres_n[cand, 1])
-        j = int(cand[np.lexsort((acc, dist))[0]])
-    else:
-        j = int(cand[np.lexsort((defl, acc))[0]])
-    members = np.flatnonzero(labels == j)
-    d = ((np.asarray(Fn)[members] - centres_n[j]) ** 2).sum(axis=1)
-    return Compromise(j, int(members[np.argmin(d)]), centre_objectives, adm)
-
-
-# --- rounding to manufacturable sizes (Table 7) ------------------------------------------------
-
-
-def round_design(
-    x: Sequence[float],
-    bounds: Sequence[tuple[float, float]] = TABLE3_BOUNDS,
-    wall_margin_mm: float = WALL_MARGIN_MM,
-    grid: Sequence[float] = ROUNDING_GRID,
-) -> np.ndarray:
-    """Round each variable to the nearest step of ``grid`` (Table 3 units) inside its bounds
-    (the nearest in-bound step if the nearest is outside); if that breaks the wall margin, the
-    rod goes down by steps (and the bore up, if the rod cannot) until it holds.
-
-    Raises:
-        ValueError: if no grid point satisfies the bounds or the margin.
-    """
-    x = np.asarray(x, dtype=float)
-    out = np.empty_like(x)
-    for i, (xi, (lo, hi), g) in enumerate(zip(x, bounds, grid, strict=True)):
-        lo_g, hi_g = math.ceil(lo / g - 1e-9) * g, math.floor(hi / g + 1e-9) * g
-        if lo_g > hi_g + 1e-12:
-            raise ValueError(f"no {g:g} step of '{VARIABLES[i]}' lies in {lo:g}..{hi:g}")
-        out[i] = min(max(round(xi / g) * g, lo_g), hi_g)
-    i1, i2 = VARIABLES.index("d1_mm"), VARIABLES.index("d2_mm")
-    g1, g2 = grid[i1], grid[i2]
-    d1_lo = math.ceil(bounds[i1][0] / g1 - 1e-9) * g1
-    d2_hi = math.floor(bounds[i2][1] / g2 + 1e-9) * g2
-    while out[i1] > out[i2] - wall_margin_mm + 1e-9:
-        if out[i1] - g1 >= d1_lo - 1e-9:
-            out[i1] -= g1
-        elif out[i2] + g2 <= d2_hi + 1e-9:
-            out[i2] += g2
-        else:
-            raise ValueError("no grid design satisfies the bounds and the wall margin")
-    return np.round(out, 9)
-
-
-def grid_corners(
-    x: Sequence[float],
-    bounds: Sequence[tuple[float, float]] = TABLE3_BOUNDS,
-    grid: Sequence[float] = ROUNDING_GRID,
-) -> np.ndarray:
-    """The grid points around ``x``: each variable at its grid step below and above (inside its
-    bounds; one point where ``x`` is on the grid), all combinations (up to 2^5 = 32 rows)."""
-    import itertools
-
-    axes = []
-    for xi, (lo, hi), g in zip(np.asarray(x, dtype=float), bounds, grid, strict=True):
-        lo_g, hi_g = math.ceil(lo / g - 1e-9) * g, math.floor(hi / g + 1e-9) * g
-        below = min(max(math.floor(xi / g + 1e-9) * g, lo_g), hi_g)
-        above = min(max(math.ceil(xi / g - 1e-9) * g, lo_g), hi_g)
-        axes.append(sorted({round(below, 9), round(above, 9)}))
-    return np.array(list(itertools.product(*axes)), dtype=float)
-
-
-def best_grid_corner(
-    X: np.ndarray,
-    F: np.ndarray,
-    G: np.ndarray,
-    front_F: np.ndarray,
-    tyre_limit_n: float | None,
-) -> int | None:
-    """Index of the corner kept by the compromise rule's own terms: among the feasible corners
-    (every ``G <= 0``) whose tyre load is admissible, the one nearest the ideal point of the
-    front's normalised acceleration and deflection (ties: lower acceleration); if no corner's
-    tyre load is admissible, the feasible one with the least tyre load; None if none is
-    feasible."""
-    feas = np.all(np.asarray(G) <= 0.0, axis=1)
-    if not feas.any():
-        return None
-    F = np.asarray(F, dtype=float)
-    lo, hi = front_F.min(axis=0), front_F.max(axis=0)
-    span = np.where(hi > lo, hi - lo, 1.0)
-    Fn = (F - lo) / span
-    adm = feas & (F[:, 2] <= tyre_limit_n if tyre_limit_n is not None else True)
-    if not adm.any():
-        cand = np.flatnonzero(feas)
-        return int(cand[np.argmin(F[cand, 2])])
-    cand = np.flatnonzero(adm)
-    dist = np.hypot(Fn[cand, 0], Fn[cand, 1])
-    return int(cand[np.lexsort((F[cand, 0], dist))[0]])
-
-
-# --- writers (file I/O) ------------------------------------------------------------------------
-
-
-def design_yaml(x: Sequence[float], base: SuspensionConfig, header: str) -> str:
-    """A suspension YAML: ``base``'s keys in order, the five variables of ``x`` replaced."""
-    v = values_of(x, base)
-    design_keys = {YAML_KEYS[n][0]: n for n in VARIABLES}
-    lines = [f"# {h}" if h else "#" for h in header.splitlines()]
-    for key in base.values:
-        val = v[key]
-        text = repr(round(val, 12)) if isinstance(val, float) else str(val)
-        note = f"  # {design_keys[key]} (optimised)" if key in design_keys else ""
-        lines.append(f"{key}: {text}{note}")
-    return "\n".join(lines) + "\n"
-
-
-def write_front_csv(
-    path: Path, X: np.ndarray, F: np.ndarray, peak_m: np.ndarray, labels: np.ndarray
-) -> None:
-    """The front: decision variables (Table 3 units), objectives (SI), peak deflection, cluster."""
-    cols = [*VARIABLES, *OBJECTIVES, "peak_deflection_m", "cluster"]
-    rows = np.column_stack([X, F, peak_m, labels])
-    with path.open("x") as fh:
-        fh.write(",".join(cols) + "\n")
-        for r in rows:
-            fh.write(",".join(f"{v:.9g}" for v in r[:-1]) + f",{int(r[-1])}\n")
-
-
-def write_clusters_csv(
-    path: Path,
-    c: Clusters,
-    comp: Compromise,
-    X: np.ndarray,
-    F: np.ndarray,
-    reference_F: np.ndarray,
-) -> None:
-    """Per cluster: size, mean objectives (SI and relative to the reference strut), the centre
-    in the normalised space, whether it is admissible and chosen, and its nearest member."""
-    cols = [
-        "cluster",
-        "size",
-        *OBJECTIVES,
-        *(f"{o}_ratio" for o in OBJECTIVES),
-        *(f"{o}_centre_n" for o in OBJECTIVES),
-        "admissible",
-        "chosen",
-        "chosen_index",
-        *VARIABLES,
-    ]
-    with path.open("x") as fh:
-        fh.write(",".join(cols) + "\n")
-        for j in range(c.centres.shape[0]):
-            size = int((c.labels == j).sum())
-            chosen = j == comp.cluster
-            xi = X[comp.index] if chosen else np.full(X.shape[1], np.nan)
-            mean_f = comp.centre_objectives[j]
-            vals = [*mean_f, *(mean_f / reference_F), *c.centres[j]]
-            fh.write(
-                f"{j},{size},"
-                + ",".join(f"{v:.9g}" for v in vals)
-                + f",{int(comp.admissible[j])},{int(chosen)},"
-                + (str(comp.index) if chosen else "")
-                + ","
-                + ",".join("" if np.isnan(v) else f"{v:.9g}" for v in xi)
-                + "\n"
-            )
-
-
-def plot_front(
-    path: Path,
-    F: np.ndarray,
-    labels: np.ndarray,
-    reference_F: np.ndarray,
-    chosen: int,
-    chosen_rounded_F: np.ndarray | None = None,
-) -> None:
-    """The front relative to the reference strut: a 3-D view and the three 2-D projections,
-    coloured by cluster, with the reference strut (1, 1, 1) and the chosen design."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    R = F / reference_F
-    names = ("acceleration", "deflection", "tyre load")
-    fig = plt.figure(figsize=(11, 9))
-    ax = fig.add_subplot(2, 2, 1, projection="3d")
-    ks = np.unique(labels)
-    for j in ks:
-        m = labels == j
-        ax.scatter(R[m, 0], R[m, 1], R[m, 2], color=f"C{j}", s=10, label=f"cluster {j}")
-    ax.scatter([1], [1], [1], c="red", marker="x", s=60, label="hp_original")
-    ax.scatter(*R[chosen], c="black", marker="*", s=120, label="chosen")
-    ax.set_xlabel(names[0])
-    ax.set_ylabel(names[1])
-    ax.set_zlabel(names[2])
-    for n, (a, b) in enumerate(((0, 1), (0, 2), (1, 2))):
-        ax2 = fig.add_subplot(2, 2, n + 2)
-        for j in ks:
-            m = labels == j
-            ax2.scatter(R[m, a], R[m, b], color=f"C{j}", s=10, label=f"cluster {j}")
-        ax2.scatter([1], [1], c="red", marker="x", s=60, label="hp_original")
-        ax2.scatter(R[chosen, a], R[chosen, b], c="black", marker="*", s=120, label="chosen")
-        if chosen_rounded_F is not None:
-            Rr = chosen_rounded_F / reference_F
-            ax2.scatter(
-                Rr[a], Rr[b], facecolors="none", edgecolors="black", s=120, label="chosen, rounded"
-            )
-        ax2.set_xlabel(f"RMS {names[a]} / hp_original")
-        ax2.set_ylabel(f"RMS {names[b]} / hp_original")
-        ax2.grid(alpha=0.3)
-        if n == 0:
-            ax2.legend(fontsize=8)
-    fig.suptitle("Pareto front (relative to hp_original), K-means clusters")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    Fn = Fn[non_dominated_sort(Fn) == 0]
+    return hypervolume(Fn, np.full(Fn.shape[1], HV_REFERENCE))
