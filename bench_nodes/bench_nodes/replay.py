@@ -1,7 +1,7 @@
 """ROS 2 replay node: republishes a bag's raw CDR messages with their recorded timing.
 
-Wiring only; reading the bag window (:func:`load_window`) and the pacing clock
-(:class:`Pacer`) are the pure parts of this module (no rclpy in them).
+Wiring only; reading the bag window (:func:`vbench_bag.window.load_window`) and the pacing
+clock (:class:`vbench_core.replay_pacing.Pacer`) are pure modules (no rclpy in them).
 
 - one publisher per replayed channel, with the channel's type (its schema name) and its original
   QoS: the channel's ``offered_qos_profiles`` metadata, else the contract's QoS;
@@ -43,11 +43,9 @@ import sys
 import threading
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
 from builtin_interfaces.msg import Time
 from rclpy.duration import Duration
 from rclpy.node import Node
@@ -55,298 +53,17 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from vbench_bag.writer import RecordingError, bag_files, mcap_file
+from vbench_bag.window import load_window
 from vbench_core import contract
 from vbench_core.errors import VbenchError
+from vbench_core.replay_pacing import Lateness, Pacer
 from vbench_ros import rostypes
 from vbench_ros.spinning import run_node
 
-MCAP_MAGIC = b"\x89MCAP0\r\n"
 CLOCK_TOPIC = "/clock"
-DEFAULT_QOS = contract.QosSpec("reliable", "volatile", 1000)
-"""QoS of a channel that is neither described in the bag nor in the contract."""
 DISCOVERY_SETTLE_S = 0.2  # after the matches: let discovery finish in both directions
 ACK_TIMEOUT_S = 10.0
 MAX_SLEEP_S = 0.05  # longest sleep between checks of stop and pause
-MIN_PERIOD_NS = 1_000_000  # a looped one-message window repeats every 1 ms, not in a busy loop
-
-
-@dataclass(frozen=True)
-class ReplayChannel:
-    """One replayed topic: name, ROS type (``pkg/msg/Type``) and the QoS to publish with."""
-
-    name: str
-    msg_type: str
-    qos: contract.QosSpec
-
-
-@dataclass(frozen=True)
-class Window:
-    """The messages of one pass, in log-time order.
-
-    ``offsets_ns[i]`` is message i's log time minus ``start_ns`` (ns, bag time), ``channel[i]``
-    its index into ``channels``, ``data[i]`` its CDR bytes. ``period_ns`` is the length of one
-    pass: to the window's end (or the bag's last message, if sooner), at least to the last
-    offset and 1 ms.
-    """
-
-    channels: tuple[ReplayChannel, ...]
-    offsets_ns: list[int]
-    channel: list[int]
-    data: list[bytes]
-    start_ns: int
-    period_ns: int
-
-
-def _policy(value: Any, names: dict[int, str]) -> str:
-    # rosbag2 writes the policy names; before version 9 (and some tools) it wrote the rmw enums
-    return names.get(value, "") if isinstance(value, int) else str(value).lower()
-
-
-def qos_from_offered(text: str) -> contract.QosSpec | None:
-    """The QoS to republish with, from a channel's ``offered_qos_profiles`` YAML.
-
-    As rosbag2's player adapts them: reliable only if every recorded publisher offered it,
-    transient_local likewise, depth the largest offered (keep_all or depth 0: DEFAULT_QOS's).
-    Returns None when the text holds no usable profile.
-    """
-    try:
-        profiles = yaml.safe_load(text)
-    except yaml.YAMLError:
-        return None
-    if not isinstance(profiles, list) or not profiles:
-        return None
-    rel, dur, depths = [], [], []
-    for p in profiles:
-        if not isinstance(p, dict):
-            return None
-        rel.append(_policy(p.get("reliability"), {1: "reliable", 2: "best_effort"}))
-        dur.append(_policy(p.get("durability"), {1: "transient_local", 2: "volatile"}))
-        keep_all = _policy(p.get("history"), {1: "keep_last", 2: "keep_all"}) == "keep_all"
-        depth = p.get("depth", 0)
-        depths.append(0 if keep_all or not isinstance(depth, int) else depth)
-    return contract.QosSpec(
-        "reliable" if all(r == "reliable" for r in rel) else "best_effort",
-        "transient_local" if all(d == "transient_local" for d in dur) else "volatile",
-        max(depths) or DEFAULT_QOS.depth,
-    )
-
-
-def default_topics(available: Sequence[str]) -> list[str]:
-    """The topics replayed when none are named: every channel but the e-stop (see the module
-    docstring)."""
-    return [t for t in available if t != contract.ESTOP.name]
-
-
-def _summary(f: Path, truncated: str) -> Any:
-    """A file's summary, with statistics; RecordingError when it has none (truncated)."""
-    from mcap.reader import make_reader
-
-    try:
-        with open(f, "rb") as fh:
-            if fh.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
-                raise RecordingError(f"'{f}' is not an MCAP file")
-            fh.seek(0)
-            summary = make_reader(fh).get_summary()
-    except RecordingError:
-        raise
-    except Exception as exc:  # any decode error (McapError, zstd, struct, EOF): a damaged file
-        raise RecordingError(f"{truncated} ({type(exc).__name__})") from None
-    if summary is None or summary.statistics is None:
-        raise RecordingError(truncated)
-    return summary
-
-
-def load_window(
-    path: Path, topics: Sequence[str] | None, start_s: float = 0.0, duration_s: float = 0.0
-) -> Window:
-    """Read the messages to replay from a bag folder or ``.mcap`` (raw bytes, no decoding).
-
-    Args:
-        path: bag folder or MCAP file.
-        topics: topics to replay; None for :func:`default_topics`.
-        start_s: window start after the bag's first message (s, bag time).
-        duration_s: window length (s, bag time); 0 for the rest of the bag.
-
-    Returns:
-        The window, sorted by log time (stable, so equal log times keep the file order).
-
-    Raises:
-        RecordingError: not found, not MCAP, truncated (suggests ``vbench bag recover``), an
-            unknown topic, a channel without a ROS 2 type, or an empty window.
-    """
-    from mcap.reader import make_reader
-
-    if not start_s >= 0.0:
-        raise RecordingError(f"start_s must be >= 0, got {start_s!r}")
-    if not duration_s >= 0.0:
-        raise RecordingError(f"duration_s must be > 0 (or 0 for the rest), got {duration_s!r}")
-    files = bag_files(path) if path.is_dir() else [mcap_file(path)]
-    p = files[0]
-    truncated = f"'{p}' is truncated or corrupted; run 'vbench bag recover {path}'"
-    summaries = [_summary(f, truncated) for f in files]
-    by_topic: dict[str, Any] = {}
-    schemas: dict[str, Any] = {}
-    for s in summaries:
-        for c in s.channels.values():
-            by_topic.setdefault(c.topic, c)
-            schemas.setdefault(c.topic, s.schemas.get(c.schema_id))
-    chosen = default_topics(list(by_topic)) if topics is None else list(dict.fromkeys(topics))
-    unknown = [t for t in chosen if t not in by_topic]
-    if unknown:
-        raise RecordingError(
-            f"topic '{unknown[0]}' is not in '{p}' (it has {', '.join(sorted(by_topic))})"
-        )
-    if not chosen:
-        raise RecordingError(f"'{p}' has no topic to replay (the e-stop only on request)")
-    contract_qos = {t.name: t.qos for t in contract.TOPICS}
-    contract_qos[contract.LEGACY_STATUS] = contract.STATUS_QOS  # an older bag's
-    channels: list[ReplayChannel] = []
-    index: dict[str, int] = {}
-    for name in chosen:
-        ch, schema = by_topic[name], schemas[name]
-        if ch.message_encoding != "cdr" or schema is None or schema.name.count("/") != 2:
-            raise RecordingError(f"channel '{name}' of '{p}' is not a ROS 2 CDR channel")
-        qos = qos_from_offered(ch.metadata.get("offered_qos_profiles", ""))
-        index[name] = len(channels)
-        channels.append(
-            ReplayChannel(name, schema.name, qos or contract_qos.get(name, DEFAULT_QOS))
-        )
-    first_ns = min(s.statistics.message_start_time for s in summaries)
-    bag_end_ns = max(s.statistics.message_end_time for s in summaries)
-    start_ns = first_ns + round(start_s * 1e9)
-    end_ns = start_ns + round(duration_s * 1e9) if duration_s > 0 else None
-    rows: list[tuple[int, int, bytes]] = []
-    for f in files:
-        try:
-            with open(f, "rb") as fh:
-                for _, ch, msg in make_reader(fh).iter_messages(
-                    topics=chosen,
-                    log_time_order=False,
-                    starting_at=start_ns,
-                    ending_before=end_ns,
-                ):
-                    rows.append((msg.log_time - start_ns, index[ch.topic], msg.data))
-        except Exception as exc:  # any decode error (McapError, zstd, struct, EOF)
-            raise RecordingError(f"{truncated} ({type(exc).__name__})") from None
-    if not rows:
-        span_s = (bag_end_ns - first_ns) * 1e-9
-        raise RecordingError(
-            f"no message of {', '.join(chosen)} from {start_s:g} s"
-            + (f" for {duration_s:g} s" if duration_s > 0 else "")
-            + f" (the bag spans {span_s:.3f} s)"
-        )
-    rows.sort(key=lambda r: r[0])
-    return Window(
-        channels=tuple(channels),
-        offsets_ns=[r[0] for r in rows],
-        channel=[r[1] for r in rows],
-        data=[r[2] for r in rows],
-        start_ns=start_ns,
-        period_ns=max(min(end_ns or bag_end_ns, bag_end_ns) - start_ns, rows[-1][0], MIN_PERIOD_NS),
-    )
-
-
-class Pacer:
-    """Maps bag offsets (ns) to ``time.monotonic_ns`` deadlines: scaled by ``1 / rate`` and
-    shifted by the time spent paused. Thread-safe."""
-
-    def __init__(self, rate: float) -> None:
-        self.rate = rate
-        self._lock = threading.Lock()
-        self._origin_ns: int | None = None
-        self._rebased_ns = 0  # monotonic time of the passes before this one
-        self._paused_ns = 0
-        self._paused_at: int | None = None
-        self._running = threading.Event()
-        self._running.set()
-
-    @property
-    def started(self) -> bool:
-        """Whether :meth:`start` was called."""
-        return self._origin_ns is not None
-
-    @property
-    def paused(self) -> bool:
-        """Whether the replay is paused."""
-        return self._paused_at is not None
-
-    def start(self, now_ns: int) -> None:
-        """Offset 0 is due at ``now_ns``."""
-        with self._lock:
-            self._origin_ns, self._paused_ns, self._rebased_ns = now_ns, 0, 0
-
-    def rebase(self, offset_ns: int) -> None:
-        """Start the next pass: what was due at ``offset_ns`` is now due at offset 0."""
-        with self._lock:
-            assert self._origin_ns is not None
-            self._origin_ns += round(offset_ns / self.rate)
-            self._rebased_ns += round(offset_ns / self.rate)
-
-    def deadline_ns(self, offset_ns: int) -> int:
-        """When the message at ``offset_ns`` is due (monotonic ns; meaningless while paused)."""
-        with self._lock:
-            assert self._origin_ns is not None
-            return self._origin_ns + round(offset_ns / self.rate) + self._paused_ns
-
-    def toggle(self, now_ns: int) -> bool:
-        """Pause or resume; returns whether it is now paused."""
-        with self._lock:
-            if self._paused_at is None:
-                self._paused_at = now_ns
-                self._running.clear()
-                return True
-            self._paused_ns += now_ns - self._paused_at
-            self._paused_at = None
-            self._running.set()
-            return False
-
-    def wait_running(self, timeout_s: float) -> bool:
-        """Block while paused (at most ``timeout_s``); returns whether it is running."""
-        return self._running.wait(timeout_s)
-
-    def played_ns(self, now_ns: int) -> int:
-        """Monotonic time played in this pass, paused time excluded (ns)."""
-        with self._lock:
-            if self._origin_ns is None:
-                return 0
-            until = self._paused_at if self._paused_at is not None else now_ns
-            return until - self._origin_ns - self._paused_ns
-
-    def total_played_ns(self, now_ns: int) -> int:
-        """Monotonic time played in every pass, paused time excluded (ns)."""
-        return self.played_ns(now_ns) + self._rebased_ns
-
-    def bag_offset_ns(self, now_ns: int) -> int:
-        """The bag time reached, as an offset into the current pass (ns)."""
-        return round(self.played_ns(now_ns) * self.rate)
-
-
-class Lateness:
-    """How late the messages went out (ns after their deadline): a histogram in 0.1 ms bins,
-    the last bin holding 1 s and more, so its memory does not grow with a looping replay."""
-
-    BIN_NS = 100_000
-    N_BINS = 10_001
-
-    def __init__(self) -> None:
-        self.bins = [0] * self.N_BINS
-        self.max_ns = 0
-
-    def add(self, late_ns: int) -> None:
-        """Count one message published ``late_ns`` after its deadline."""
-        self.bins[min(late_ns // self.BIN_NS, self.N_BINS - 1)] += 1
-        self.max_ns = max(self.max_ns, late_ns)
-
-    def quantile_ms(self, q: float) -> float:
-        """The q-quantile (0..1) of the lateness, to the bin's upper edge (ms)."""
-        total = sum(self.bins)
-        need, seen = q * total, 0
-        for i, n in enumerate(self.bins):
-            seen += n
-            if n and seen >= need:
-                return min((i + 1) * self.BIN_NS, self.max_ns) * 1e-6
-        return 0.0
 
 
 class PauseKeys:
@@ -657,7 +374,7 @@ def main(argv: list[str] | None = None) -> int:
 
     def finish(node: ReplayNode) -> int:
         if node.exit_code == 0:
-            print(json.dumps(node.summary()), flush=True)
+            print(contract.result_line(node.summary()), flush=True)
         return node.exit_code
 
     return run_node(ReplayNode, "vbench_replay", start=start, finish=finish, argv=argv)

@@ -331,8 +331,8 @@ def test_legacy_status_bags_stay_readable(
     status topic by its legacy name."""
     from rosbags.highlevel import AnyReader
 
-    from bench_nodes.replay import load_window
     from vbench_bag.reader import load
+    from vbench_bag.window import load_window
 
     old_ref, moved = legacy_ref
     for run in RUNS:

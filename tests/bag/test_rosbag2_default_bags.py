@@ -20,8 +20,8 @@ import yaml
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, IndexType, Writer
 
-from bench_nodes import replay
 from tests.conftest import REPO, vbench_inprocess
+from vbench_bag.window import default_topics, load_window
 
 REF = REPO / "bags" / "reference" / "hp_original"
 CASES = {
@@ -159,8 +159,8 @@ def test_compare_view_replay_and_recover_read_it(tmp_path, reference, case) -> N
     view = vbench_inprocess("view", str(bag), "--save", str(tmp_path / "v.rrd"))
     assert view.returncode == 0, view.stderr
 
-    window = replay.load_window(bag, None)
-    chosen = replay.default_topics(list(counts))
+    window = load_window(bag, None)
+    chosen = default_topics(list(counts))
     assert len(window.data) == sum(counts[t] for t in chosen)
 
 

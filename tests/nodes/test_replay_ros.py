@@ -155,7 +155,8 @@ def test_pacer_deadlines_are_the_recorded_offsets_over_the_rate(
     """The schedule replay follows: each message of the window is due at its recorded log-time
     offset (read with the mcap reader) over the rate, in log-time order. How closely the
     machine keeps to it is a benchmark (tests/bench/bench_replay.py), not a test."""
-    from bench_nodes.replay import Pacer, load_window
+    from vbench_bag.window import load_window
+    from vbench_core.replay_pacing import Pacer
 
     names = [t.name for t in STREAMS]
     msgs = _messages(source_bag)
@@ -375,7 +376,7 @@ def test_window_and_loop(source_bag: Path, ros_env: dict[str, str], procs: Proce
 
 def test_offered_qos_is_adapted_like_rosbag2() -> None:
     """The QoS republished with, from rosbag2's offered_qos_profiles (names or rmw enums)."""
-    from bench_nodes.replay import qos_from_offered
+    from vbench_bag.window import qos_from_offered
 
     named = "- {history: keep_last, depth: 7, reliability: reliable, durability: transient_local}"
     assert qos_from_offered(named) == contract.QosSpec("reliable", "transient_local", 7)
@@ -388,7 +389,7 @@ def test_offered_qos_is_adapted_like_rosbag2() -> None:
 
 
 def test_pacer_scales_by_rate_and_skips_paused_time() -> None:
-    from bench_nodes.replay import Pacer
+    from vbench_core.replay_pacing import Pacer
 
     p = Pacer(rate=2.0)
     p.start(1_000)
