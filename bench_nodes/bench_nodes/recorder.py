@@ -318,7 +318,7 @@ def main(argv: list[str] | None = None) -> int:
     def finish(node: RecorderNode) -> int:
         if node.worker is not None:  # run_node waits 2 s; the final drain may need longer
             node.worker.join(timeout=FINAL_DRAIN_S + 5.0)
-        print(json.dumps(node.close()), flush=True)
+        print(contract.result_line(node.close()), flush=True)
         return 0
 
     def start(node: RecorderNode, stop: threading.Event) -> threading.Thread:

@@ -23,7 +23,6 @@ bridge only connects out, it listens on nothing), or an .rrd file with ``save``.
 
 from __future__ import annotations
 
-import json
 import sys
 import threading
 
@@ -171,7 +170,7 @@ def main(argv: list[str] | None = None) -> int:
     def finish(node: RerunBridge) -> int:
         node.flush()
         node.rec.flush()
-        print(json.dumps({"logged": node.sent}), flush=True)
+        print(contract.result_line({"logged": node.sent}), flush=True)
         return 0
 
     return run_node(RerunBridge, "vbench_rerun_bridge", finish=finish, argv=argv)

@@ -17,7 +17,6 @@ Wiring only; the checks are :mod:`vbench_core.safety`.
 
 from __future__ import annotations
 
-import json
 import sys
 import threading
 import time
@@ -277,7 +276,7 @@ def main(argv: list[str] | None = None) -> int:
     def finish(node: SupervisorNode) -> int:
         node.publish_status()
         # the oldest its view of the bench got (s), for the run's summary
-        print(json.dumps({"late_max_s": round(node.sup.late_max_s, 3)}), flush=True)
+        print(contract.result_line({"late_max_s": round(node.sup.late_max_s, 3)}), flush=True)
         return 0
 
     return run_node(SupervisorNode, contract.SUPERVISOR_NODE, finish=finish, argv=argv)

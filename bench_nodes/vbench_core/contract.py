@@ -29,12 +29,20 @@ Status: each node publishes its one DiagnosticStatus on a status topic of its ow
 publish times, which ``rerun mcap check`` (it checks by topic name) and rosbag2 (one channel
 per topic) both need. Bags recorded before that have every node's status on
 ``LEGACY_STATUS``.
+
+Results: each node process (road node, recorder, supervisor, replay, Rerun bridge, simulated
+bench) ends by printing its result, one JSON object on one line, as the last line of its
+stdout (:func:`result_line`); its logs go to stderr. The runner reads it back with
+:func:`parse_result`: the last stdout line that starts with ``{``. A process that died before
+it printed one has no result (``{}``). The status topics carry the same counts while a run
+goes; this line is the final word (the last status message can be lost at exit).
 """
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 SAMPLE_RATE_HZ = 1000
 """Nominal sample rate of every streaming topic (Hz)."""
@@ -231,6 +239,28 @@ ROAD_STOP_SERVICE = "/vbench/road/stop"
 def stamp_ns(t0_ns: int, k: int, fs_hz: int) -> int:
     """Sample-clock stamp of sample ``k`` in ns: ``t0 + k / fs``, exact in integer arithmetic."""
     return t0_ns + (k * 1_000_000_000) // fs_hz
+
+
+def result_line(result: dict[str, Any]) -> str:
+    """A node's result as its last stdout line (the docstring's "Results"); print it with
+    ``flush=True``."""
+    return json.dumps(result)
+
+
+def parse_result(stdout: str | None, default: dict[str, Any] | None = None) -> dict[str, Any]:
+    """A node's result from its stdout: the last line that starts with ``{``, as JSON.
+
+    Args:
+        stdout: the process's whole standard output.
+        default: what to return when there is no such line (the process died before it).
+
+    Returns:
+        The result, else ``default`` (``{}`` when None).
+    """
+    lines = [ln for ln in (stdout or "").strip().splitlines() if ln.startswith("{")]
+    if not lines:
+        return {} if default is None else default
+    return json.loads(lines[-1])
 
 
 def markdown_table() -> str:

@@ -23,7 +23,6 @@ sends a wrong ``frame_id``.
 
 from __future__ import annotations
 
-import json
 import sys
 import threading
 import time
@@ -275,7 +274,7 @@ def main(argv: list[str] | None = None) -> int:
         for pub in (node.feedback_pub, node.accel_pub, node.disp_pub):
             pub.wait_for_all_acked(Duration(seconds=2))  # a dead reader costs 2 s, not the run
         node.publish_status()  # the final sample count, for the recorder's integrity check
-        print(json.dumps({"samples": node.steps}), flush=True)
+        print(contract.result_line({"samples": node.steps}), flush=True)
         time.sleep(0.2)
         return 0
 
