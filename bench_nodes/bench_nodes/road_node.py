@@ -1,6 +1,7 @@
 """ROS 2 road node: plays an ISO 8608 road on the servo actuator's setpoint topic.
 
-Wiring only; the road, pre-flight, playback and guard logic live in pure modules.
+Wiring only; the road, pre-flight, playback and guard logic live in pure modules, and the
+parameters (names, types, defaults, checks) in :class:`vbench_core.road_params.RoadNodeParams`.
 
 - publishes ``contract.ACTUATOR_SETPOINT`` at fs, paced by the sample clock with catch-up,
   stamps ``t0 + k / fs``;
@@ -23,13 +24,14 @@ feedback stamps and stamps sample ``k`` with ``t0 + k / fs``, ``t0`` = the bench
 before its play time, and the driver plays it by its stamp (``contract`` docstring), so a
 stall of this process shorter than the lead changes nothing at the actuator.
 
+Prints its result (:meth:`RoadNode.result`) as its last stdout line (``contract``'s "Results").
+
 Exit code: 0 completed, 3 stopped, 4 tripped (e-stop or envelope guard), 2 bad parameters or a
 road that fails pre-flight.
 """
 
 from __future__ import annotations
 
-import json
 import signal
 import sys
 import threading
@@ -47,43 +49,15 @@ from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
 from vbench_bag import cdr
-from vbench_core import contract, iso8608
-from vbench_core.drive import load_drive, require_drive
-from vbench_core.envelope import EnvelopeGuard, load_envelope, require
+from vbench_core import contract
+from vbench_core.envelope import EnvelopeGuard, load_envelope
 from vbench_core.errors import VbenchError
-from vbench_core.motion import raised_cosine_motion
 from vbench_core.playback import Player, Sample, settle
-from vbench_core.road import RoadProfile, generate, make_spec
+from vbench_core.road_params import ANSWER_TOPICS, RoadNodeParams, prepare
 from vbench_ros import rostypes
 
 EXIT_COMPLETED, EXIT_BAD_INPUT, EXIT_STOPPED, EXIT_TRIPPED = 0, 2, 3, 4
 ANSWER_TIMEOUT_S = 5.0
-
-
-def road_source(v: dict, fs_hz: int) -> RoadProfile:
-    """The profile the node plays, from its parameters: the generated ISO 8608 road, or the
-    test motion of ``vbench bench check --move`` when ``motion_amplitude_m`` > 0.
-
-    Everything downstream (pre-flight, ramps, tapers, guard, stamps) takes a
-    :class:`RoadProfile`, i.e. the record's ``w_m``, ``w_dot_mps`` and what precedes and
-    follows it; another source of samples (a drive file) plugs in here.
-    """
-    if v["motion_amplitude_m"] > 0.0:
-        return raised_cosine_motion(
-            v["motion_amplitude_m"], v["motion_period_s"], v["duration_s"], fs_hz
-        )
-    spec = make_spec(
-        road_class=v["road_class"] or None,
-        gd_n0_m3=v["gd_n0_m3"] or None,
-        speed_kmh=v["speed_kmh"],
-        duration_s=v["duration_s"],
-        waviness=v["waviness"],
-        method=v["method"],
-        highpass_hz=v["highpass_hz"] or None,
-        n_lo=v["band_lo_cpm"],
-        n_hi=v["band_hi_cpm"],
-    )
-    return generate(spec, fs_hz, int(v["seed"]))
 
 
 class RoadNode(Node):
@@ -91,108 +65,21 @@ class RoadNode(Node):
 
     def __init__(self) -> None:
         super().__init__(contract.ROAD_NODE)
-        p = self.declare_parameters(
-            "",
-            [
-                ("road_class", "D"),
-                ("gd_n0_m3", 0.0),
-                ("waviness", 2.0),
-                ("speed_kmh", 10.0),
-                ("duration_s", 200.0),
-                ("seed", 1),
-                ("method", "spectral"),
-                ("fs_hz", contract.SAMPLE_RATE_HZ),
-                ("highpass_hz", 0.1),
-                ("band_lo_cpm", iso8608.BAND_CPM[0]),
-                ("band_hi_cpm", iso8608.BAND_CPM[1]),
-                ("ramp_in_s", 2.0),
-                ("ramp_out_s", 2.0),
-                ("stop_ramp_s", 2.0),
-                ("estop_ramp_s", 0.5),
-                ("envelope_file", ""),
-                ("rate", 1.0),
-                ("min_subscribers", 1),
-                ("subscriber_timeout_s", 120.0),  # a first run compiles the kernel (numba)
-                ("flow_window", 0),
-                ("recorder_lead", 5000),
-                ("wait_recorder", False),
-                ("answer_topic", "feedback"),
-                ("gate_window", 0),
-                ("wait_bench", False),
-                ("bench_stream_subscribers", 0),  # readers the bench's streams must have matched
-                ("drive_file", ""),
-                ("drive_sha256", ""),
-                ("lead_s", 0.0),
-                ("motion_amplitude_m", 0.0),  # > 0: play vbench_core.motion, not a road
-                ("motion_period_s", 2.0),
-            ],
-        )
-        v = {param.name: param.value for param in p}
-        self.fs = int(v["fs_hz"])
-        self.rate = float(v["rate"])
-        if not self.rate > 0.0:
-            raise VbenchError(f"rate must be > 0, got {self.rate!r}")
-        self.flow_window = int(v["flow_window"])
-        self.recorder_lead = int(v["recorder_lead"])
-        self.recorder_count: int | None = None
-        self.wait_recorder = bool(v["wait_recorder"])
-        self.bench_stream_subscribers = int(v["bench_stream_subscribers"])
-        self.ready: dict[str, bool] = {}  # node name: it has discovered every stream publisher
-        self.gate_window = int(v["gate_window"])
-        for key in ("flow_window", "gate_window"):
-            if int(v[key]) < 0:
-                raise VbenchError(f"{key} must be >= 0, got {v[key]}")
-        answers = {"feedback": contract.ACTUATOR_FEEDBACK, "safety": contract.SAFETY_CHECKED}
-        if v["answer_topic"] not in answers:
-            raise VbenchError(
-                f"answer_topic must be one of {', '.join(answers)}, got {v['answer_topic']!r}"
-            )
-        self.window = self.flow_window or self.gate_window
-        self.lead_s = float(v["lead_s"])
-        if not 0.0 <= self.lead_s <= 10.0:
-            raise VbenchError(f"lead_s must be in [0, 10] s, got {self.lead_s!r}")
-        if self.lead_s and self.window:
-            raise VbenchError(
-                "lead_s (play stamps on the bench's clock) needs an ungated road "
-                "(flow_window = gate_window = 0)"
-            )
-        self.bench_clock_ns: int | None = None  # the newest feedback stamp (lead_s > 0)
-        self._clock_offsets: deque[int] = deque(maxlen=2000)  # feedback stamp - host time
-        self.play_s = 0.0
-        self.min_subscribers = int(v["min_subscribers"])
-        self.subscriber_timeout_s = float(v["subscriber_timeout_s"])
-        env = load_envelope(v["envelope_file"] or None)
-        if v["drive_file"]:  # a drive file instead of the generated road (vbench_core.drive)
-            profile = load_drive(v["drive_file"], self.fs)
-            if v["drive_sha256"] and profile.sha256 != v["drive_sha256"]:
-                raise VbenchError(
-                    f"drive file '{v['drive_file']}' changed since the run was "
-                    "prepared (SHA-256 differs)"
-                )
-            self.preflight = require_drive(profile, env, v["ramp_in_s"], v["ramp_out_s"])
-            label = profile.label()
-        else:
-            profile = road_source(v, self.fs)  # the samples to play (w, w_dot): the one seam
-            sp = profile.spec
-            label = (
-                f"raised-cosine motion {v['motion_amplitude_m'] * 1e3:g} mm, "
-                f"{v['motion_period_s']:g} s"
-                if v["motion_amplitude_m"] > 0.0
-                else f"{sp.label()}, seed {v['seed']}, {sp.method}"
-            )
-            self.preflight = require(profile, env, v["ramp_in_s"], v["ramp_out_s"])
-        self.player = Player(
-            profile, v["ramp_in_s"], v["ramp_out_s"], v["stop_ramp_s"], v["estop_ramp_s"]
-        )
+        declared = self.declare_parameters("", RoadNodeParams.declarations())
+        p = RoadNodeParams.from_values({param.name: param.value for param in declared})
+        self.fs, self.rate = int(p.fs_hz), float(p.rate)
+        self.flow_window, self.gate_window = int(p.flow_window), int(p.gate_window)
+        self.window = p.window
+        self.recorder_lead = int(p.recorder_lead)
+        self.bench_stream_subscribers = int(p.bench_stream_subscribers)
+        self.lead_s = float(p.lead_s)
+        self.min_subscribers = int(p.min_subscribers)
+        self.subscriber_timeout_s = float(p.subscriber_timeout_s)
+        self._init_state()
+        env = load_envelope(p.envelope_file or None)
+        profile, self.preflight, label = prepare(p, env)
+        self.player = Player(profile, p.ramp_in_s, p.ramp_out_s, p.stop_ramp_s, p.estop_ramp_s)
         self.guard = EnvelopeGuard(env, self.fs)
-        self.tripped: str | None = None
-        self.t0_ns = 0
-        self.sent = 0
-        self.guard_acted = 0
-        self._settling: list[Sample] = []
-        self._lock = threading.Lock()
-        self._fb = threading.Condition()
-        self.feedback_count = 0
 
         self.pub = self.create_publisher(
             JointState,
@@ -206,15 +93,45 @@ class RoadNode(Node):
             Bool, contract.ESTOP.name, self._on_estop, rostypes.qos_profile(contract.ESTOP.qos)
         )
         self.create_service(Trigger, contract.ROAD_STOP_SERVICE, self._on_stop)
+        self._subscribe_answers(p)
+        self.codec = cdr.JointStateCodec(
+            contract.ACTUATOR_SETPOINT.frame_id, [contract.ACTUATOR_JOINT], 1, 1, 0
+        )  # pre-encoded setpoints: a message object costs more than the rest of a sample
+        self.create_timer(1.0 / contract.STATUS_ROAD.rate_hz, self.publish_status)
+        self.get_logger().info(
+            f"{label}: {self.player.total} samples "
+            f"({self.player.m_in} ramp-in, {profile.n_samples} run, {self.player.m_out} ramp-out); "
+            f"peak stroke {self.preflight.peak_stroke_m * 1e3:.1f} mm"
+        )
+
+    def _init_state(self) -> None:
+        """The run's state before the first sample."""
+        self.recorder_count: int | None = None
+        self.ready: dict[str, bool] = {}  # node name: it has discovered every stream publisher
+        self.bench_clock_ns: int | None = None  # the newest feedback stamp (lead_s > 0)
+        self._clock_offsets: deque[int] = deque(maxlen=2000)  # feedback stamp - host time
+        self.play_s = 0.0
+        self.tripped: str | None = None
+        self.t0_ns = 0
+        self.sent = 0
+        self.guard_acted = 0
+        self._settling: list[Sample] = []
+        self._lock = threading.Lock()
+        self._fb = threading.Condition()
+        self.feedback_count = 0
+
+    def _subscribe_answers(self, p: RoadNodeParams) -> None:
+        """The status topics waited for, the bench's clock (``lead_s``) and the answers
+        (``window``)."""
         self.fb_sub = None
-        safety = self.window and v["answer_topic"] == "safety"
+        safety = self.window and p.answer_topic == "safety"
         # the gate's answers need a supervisor that sees every stream, and a simulated bench
         # that sees the setpoints, from the first sample (another subscriber, say a probe, can
         # make up min_subscribers while one of them is still unmatched)
         self.wait_for = (
-            ([contract.RECORDER_NODE] if self.wait_recorder else [])
+            ([contract.RECORDER_NODE] if p.wait_recorder else [])
             + ([contract.SUPERVISOR_NODE] if safety else [])
-            + ([contract.BENCH_NODE] if v["wait_bench"] else [])
+            + ([contract.BENCH_NODE] if p.wait_bench else [])
         )
         # the status topics of the nodes it waits for, and the recorder's for the flow window:
         # only those, so that a node absent from this run (no simulated bench on hardware)
@@ -236,7 +153,7 @@ class RoadNode(Node):
                 raw=True,
             )
         if self.window:
-            topic = answers[v["answer_topic"]]
+            topic = ANSWER_TOPICS[p.answer_topic]
             self.fb_sub = self.create_subscription(
                 rostypes.msg_class(topic),
                 topic.name,
@@ -244,15 +161,6 @@ class RoadNode(Node):
                 rostypes.qos_profile(topic.qos),
                 raw=True,
             )
-        self.codec = cdr.JointStateCodec(
-            contract.ACTUATOR_SETPOINT.frame_id, [contract.ACTUATOR_JOINT], 1, 1, 0
-        )  # pre-encoded setpoints: a message object costs more than the rest of a sample
-        self.create_timer(1.0 / contract.STATUS_ROAD.rate_hz, self.publish_status)
-        self.get_logger().info(
-            f"{label}: {self.player.total} samples "
-            f"({self.player.m_in} ramp-in, {profile.n_samples} run, {self.player.m_out} ramp-out); "
-            f"peak stroke {self.preflight.peak_stroke_m * 1e3:.1f} mm"
-        )
 
     def _on_status(self, msg: DiagnosticArray) -> None:
         for st in msg.status:
@@ -462,6 +370,16 @@ class RoadNode(Node):
         arr.status = [st]
         self.status_pub.publish(arr)
 
+    def result(self) -> dict[str, object]:
+        """The final word for the runner: samples sent, play time (s), how the run ended."""
+        return {
+            "sent": self.sent,
+            "play_s": self.play_s,
+            "state": self.player.state,
+            "stop_reason": self.player.stop_reason or "",
+            "tripped": self.tripped or "",
+        }
+
     def outcome(self) -> int:
         """Exit code for how the run ended."""
         if self.tripped:
@@ -515,18 +433,7 @@ def main(argv: list[str] | None = None) -> int:
         node.get_logger().info(f"done: {node.sent} samples sent, outcome {node.outcome()}")
         # the final word for the recorder (through the runner): the last status message can be
         # lost when this process ends right after it (the cause of a flaky "stopped" outcome)
-        print(
-            json.dumps(
-                {
-                    "sent": node.sent,
-                    "play_s": node.play_s,
-                    "state": node.player.state,
-                    "stop_reason": node.player.stop_reason or "",
-                    "tripped": node.tripped or "",
-                }
-            ),
-            flush=True,
-        )
+        print(contract.result_line(node.result()), flush=True)
         return node.outcome()
     finally:
         if spinner is not None:
