@@ -235,153 +235,30 @@ def execute(spec: RunSpec, on_progress: Callable[[Progress], None] | None = None
         info = spec.bag.parent / f".{spec.bag.name}.run.yaml"
         info.write_text(yaml.safe_dump(spec.run_info))
         published = procs.logdir / "published.json"
-        procs.start(
-            "recorder",
-            "vbench-recorder",
-            _params(
-                "recorder",
-                {
-                    "bag": str(spec.bag),
-                    "run_info_file": str(info),
-                    "published_file": str(published),
-                },
-            ),
-        )
-        procs.start(
-            "supervisor",
-            "vbench-supervisor",
-            _params(
-                "supervisor",
-                {
-                    "limits_file": spec.safety_file,
-                    "paced": spec.hardware,
-                    "lead_s": spec.lead_s if spec.hardware else 0.0,
-                },
-            ),
-        )
-        subscribers = 2
-        if not spec.hardware:
-            procs.start(
-                "bench",
-                "vbench-sim-bench",
-                _params(
-                    "sim_bench",
-                    {
-                        "suspension": spec.suspension,
-                        "vehicle_file": spec.vehicle_file,
-                        "actuator_file": spec.actuator_file,
-                        "actuator_mode": spec.actuator_mode,
-                        "sensors_file": spec.sensors_file,
-                        "noise_seed": spec.road_params.get("seed", 1),
-                        "mode": "lockstep",
-                    },
-                ),
-            )
-            subscribers = 3
-        else:
-            deadline = time.monotonic() + 30
-            while watcher.publishers(contract.ACTUATOR_FEEDBACK.name) < 1:
-                if time.monotonic() > deadline:
-                    raise VbenchError("no hardware bench publishing actuator feedback within 30 s")
-                time.sleep(0.1)
-            subscribers = 3
-        if spec.rerun is not None:
-            procs.start("rerun", "vbench-rerun-bridge", _params("rerun_bridge", spec.rerun))
-        # the recorder must see every stream publisher before the first sample is sent
-        # (anything published before discovery is lost under VOLATILE durability): the road
-        # node waits for the recorder's word (wait_recorder), so it can start at once
-        # the simulated bench answers on the setpoints' clock: the road node is gated by the
-        # supervisor's SAFETY_CHECKED, in both pacings (the trip-latency bound); the real bench
-        # cannot wait, so there a paced road is not gated
-        # on the real bench the road is paced, ungated, and stamps each setpoint with its play
-        # time on the bench's clock, a lead ahead (the driver buffers and plays by stamp)
-        gate = 0 if spec.hardware else contract.SAFETY_GATE_SAMPLES
-        road_params = dict(
-            spec.road_params,
-            wait_recorder=True,
-            min_subscribers=subscribers,
-            envelope_file=spec.envelope_file,
-            answer_topic="feedback" if spec.hardware else "safety",
-            wait_bench=not spec.hardware,
-            # the bench's streams reach the supervisor and the recorder (and the
-            # live Rerun bridge) from the first sample
-            bench_stream_subscribers=0 if spec.hardware else 2 + (spec.rerun is not None),
-            lead_s=spec.lead_s if spec.hardware else 0.0,
-            flow_window=0 if spec.realtime else spec.flow_window,
-            gate_window=gate if spec.realtime else 0,
-        )
-        road = procs.start("road", "vbench-road-node", _params("road_node", road_params))
-        ended_early = ""  # a bench that died mid-run: its data is lost, the run incomplete
-        while road.poll() is None:
-            for name in ("recorder", "supervisor", "bench"):
-                p = procs.procs.get(name)
-                if p is None or p.poll() is None:
-                    continue
-                if name != "bench":
-                    raise VbenchError(f"{name} node ended early: {procs.log_tail(name)}")
-                if not ended_early:
-                    # the road must still taper out and the recorder close the bag (exit 5)
-                    ended_early = f"the bench node ended mid-run (exit code {p.returncode})"
-                    with contextlib.suppress(ProcessLookupError):
-                        road.send_signal(signal.SIGINT)
-            if interrupted.is_set():
-                watcher.request_stop()
-                interrupted.clear()
-            if on_progress is not None:
-                on_progress(watcher.progress)
-            time.sleep(0.1)
+        _start_listeners(spec, procs, watcher, info, published)
+        road = procs.start("road", "vbench-road-node", _params("road_node", road_node_params(spec)))
+        ended_early = _watch(procs, road, watcher, interrupted, on_progress)
         if road.returncode == 2:
             raise VbenchError(procs.log_tail("road").replace("vbench_road: ", ""))
         t_road = time.monotonic() - t_start
         # let the recorder receive everything the road sent before anything is stopped: the
         # road's own final count (its last status can still be in flight, or unread by a busy
         # recorder, when the road has ended)
-        road_out = road.stdout.read() if road.stdout else ""
-        road_final = _last_json(road_out)
-        sent = road_final.get("sent", watcher.progress.road_sent)
-        deadline = time.monotonic() + 10
-        while time.monotonic() < deadline and sent is not None:
-            rx = watcher.progress.received
-            got = rx.get(contract.ACTUATOR_SETPOINT.name, 0)
-            bench = min(
-                rx.get(t.name, 0)
-                for t in (contract.ACTUATOR_FEEDBACK, contract.ACCELEROMETER, contract.DISPLACEMENT)
-            )
-            if got >= sent and (spec.hardware or bench >= sent):  # every bench stream, too
-                break
-            time.sleep(0.05)
-        time.sleep(0.3)
-        _, bench_out = procs.stop("bench")
-        final: dict[str, Any] = {contract.ROAD_NODE: road_final, "free_running": spec.hardware}
-        if not spec.hardware:  # a bench we started: its exit count, or {} if it died unsaid
-            final[contract.BENCH_NODE] = _last_json(bench_out)
-        published.write_text(json.dumps(final))  # the publishers' own final counts
-        _, sup_out = procs.stop("supervisor")
-        rerun_out = procs.stop("rerun")[1] if spec.rerun is not None else ""
-        rc, out = procs.stop("recorder", timeout=60)
-        if rc != 0:
-            raise VbenchError(f"recorder failed: {procs.log_tail('recorder')}")
-        lines = [ln for ln in out.strip().splitlines() if ln.startswith("{")]
-        summary: dict[str, Any] = json.loads(lines[-1]) if lines else {"outcome": "incomplete"}
+        road_final = contract.parse_result(road.stdout.read() if road.stdout else "")
+        _wait_recorded(spec, watcher, road_final.get("sent", watcher.progress.road_sent))
+        summary, outs = _stop_nodes(spec, procs, road_final, published)
         if ended_early:  # the recorder's verdict names the loss; this names its cause
-            got = {k: v.get("received", 0) for k, v in summary.get("topics", {}).items()}
-            sp = got.get(contract.ACTUATOR_SETPOINT.name, 0)
-            fb = got.get(contract.ACTUATOR_FEEDBACK.name, 0)
-            ended_early += f": {sp - fb} of {sp} recorded setpoints have no bench sample"
-            problems = [ended_early, *summary.get("problems", [])]
-            reason = f"{ended_early}: {summary.get('outcome_reason', '')}"
-            summary.update(
-                outcome="incomplete", clean=False, problems=problems, outcome_reason=reason
-            )
+            summary = with_cause(summary, ended_early)
         summary["bag"] = str(spec.bag)
         summary["wall_s"] = time.monotonic() - t_start
         summary["road_wall_s"] = t_road
         summary["road_exit"] = road.returncode
         summary["play_s"] = road_final.get("play_s")  # the road's own first-to-last sample time
         if spec.hardware:  # the oldest the supervisor's view of the bench got (s)
-            summary["sensor_late_max_s"] = _last_json(sup_out).get("late_max_s")
+            sup = contract.parse_result(outs[contract.SUPERVISOR_NODE])
+            summary["sensor_late_max_s"] = sup.get("late_max_s")
         if spec.rerun is not None:
-            summary["rerun_logged"] = _last_json(rerun_out).get("logged", {})
+            summary["rerun_logged"] = contract.parse_result(outs["rerun"]).get("logged", {})
         return summary
     finally:
         signal.signal(signal.SIGINT, old)
@@ -393,16 +270,187 @@ def execute(spec: RunSpec, on_progress: Callable[[Progress], None] | None = None
         _keep_logs(procs.logdir, spec.bag)
 
 
+def _start_listeners(
+    spec: RunSpec, procs: Processes, watcher: StatusWatcher, info: Path, published: Path
+) -> None:
+    """Start the recorder, the supervisor, the simulated bench (or wait 30 s for the real
+    one's feedback) and the Rerun bridge: every node that must listen before the road starts."""
+    procs.start(
+        "recorder",
+        "vbench-recorder",
+        _params(
+            "recorder",
+            {"bag": str(spec.bag), "run_info_file": str(info), "published_file": str(published)},
+        ),
+    )
+    procs.start(
+        "supervisor",
+        "vbench-supervisor",
+        _params(
+            "supervisor",
+            {
+                "limits_file": spec.safety_file,
+                "paced": spec.hardware,
+                "lead_s": spec.lead_s if spec.hardware else 0.0,
+            },
+        ),
+    )
+    if not spec.hardware:
+        procs.start(
+            "bench",
+            "vbench-sim-bench",
+            _params(
+                "sim_bench",
+                {
+                    "suspension": spec.suspension,
+                    "vehicle_file": spec.vehicle_file,
+                    "actuator_file": spec.actuator_file,
+                    "actuator_mode": spec.actuator_mode,
+                    "sensors_file": spec.sensors_file,
+                    "noise_seed": spec.road_params.get("seed", 1),
+                    "mode": "lockstep",
+                },
+            ),
+        )
+    else:
+        deadline = time.monotonic() + 30
+        while watcher.publishers(contract.ACTUATOR_FEEDBACK.name) < 1:
+            if time.monotonic() > deadline:
+                raise VbenchError("no hardware bench publishing actuator feedback within 30 s")
+            time.sleep(0.1)
+    if spec.rerun is not None:
+        procs.start("rerun", "vbench-rerun-bridge", _params("rerun_bridge", spec.rerun))
+
+
+def road_node_params(spec: RunSpec) -> dict[str, Any]:
+    """The road node's parameters for this run: the road's, and how it waits and is gated."""
+    # the recorder must see every stream publisher before the first sample is sent
+    # (anything published before discovery is lost under VOLATILE durability): the road
+    # node waits for the recorder's word (wait_recorder), so it can start at once
+    # the simulated bench answers on the setpoints' clock: the road node is gated by the
+    # supervisor's SAFETY_CHECKED, in both pacings (the trip-latency bound); the real bench
+    # cannot wait, so there a paced road is not gated
+    # on the real bench the road is paced, ungated, and stamps each setpoint with its play
+    # time on the bench's clock, a lead ahead (the driver buffers and plays by stamp)
+    gate = 0 if spec.hardware else contract.SAFETY_GATE_SAMPLES
+    return dict(
+        spec.road_params,
+        wait_recorder=True,
+        min_subscribers=3,  # the recorder, the supervisor and the bench (simulated or real)
+        envelope_file=spec.envelope_file,
+        answer_topic="feedback" if spec.hardware else "safety",
+        wait_bench=not spec.hardware,
+        # the bench's streams reach the supervisor and the recorder (and the
+        # live Rerun bridge) from the first sample
+        bench_stream_subscribers=0 if spec.hardware else 2 + (spec.rerun is not None),
+        lead_s=spec.lead_s if spec.hardware else 0.0,
+        flow_window=0 if spec.realtime else spec.flow_window,
+        gate_window=gate if spec.realtime else 0,
+    )
+
+
+def _watch(
+    procs: Processes,
+    road: subprocess.Popen[str],
+    watcher: StatusWatcher,
+    interrupted: threading.Event,
+    on_progress: Callable[[Progress], None] | None,
+) -> str:
+    """Follow the run until the road node ends; returns why the run is incomplete ("" if it
+    is not): a bench that died mid-run (its data is lost; the road still tapers out and the
+    recorder closes the bag, exit 5).
+
+    Raises:
+        VbenchError: the recorder or the supervisor ended before the road.
+    """
+    ended_early = ""
+    while road.poll() is None:
+        for name in ("recorder", "supervisor", "bench"):
+            p = procs.procs.get(name)
+            if p is None or p.poll() is None:
+                continue
+            if name != "bench":
+                raise VbenchError(f"{name} node ended early: {procs.log_tail(name)}")
+            if not ended_early:
+                ended_early = f"the bench node ended mid-run (exit code {p.returncode})"
+                with contextlib.suppress(ProcessLookupError):
+                    road.send_signal(signal.SIGINT)
+        if interrupted.is_set():
+            watcher.request_stop()
+            interrupted.clear()
+        if on_progress is not None:
+            on_progress(watcher.progress)
+        time.sleep(0.1)
+    return ended_early
+
+
+def all_recorded(received: dict[str, int], sent: int, hardware: bool) -> bool:
+    """Whether the recorder has received all ``sent`` setpoints and (a simulated bench) as many
+    samples of every bench stream."""
+    got = received.get(contract.ACTUATOR_SETPOINT.name, 0)
+    bench = min(
+        received.get(t.name, 0)
+        for t in (contract.ACTUATOR_FEEDBACK, contract.ACCELEROMETER, contract.DISPLACEMENT)
+    )
+    return got >= sent and (hardware or bench >= sent)
+
+
+def _wait_recorded(spec: RunSpec, watcher: StatusWatcher, sent: int | None) -> None:
+    """Wait (at most 10 s) until the recorder's status counts everything sent, then 0.3 s."""
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and sent is not None:
+        if all_recorded(watcher.progress.received, sent, spec.hardware):
+            break
+        time.sleep(0.05)
+    time.sleep(0.3)
+
+
+def _stop_nodes(
+    spec: RunSpec, procs: Processes, road_final: dict[str, Any], published: Path
+) -> tuple[dict[str, Any], dict[str, str]]:
+    """Stop the bench, hand the publishers' final counts to the recorder, stop the supervisor,
+    the Rerun bridge and last the recorder. Returns the recorder's summary and the others'
+    stdout (by node: ``contract.SUPERVISOR_NODE``, ``"rerun"``).
+
+    Raises:
+        VbenchError: the recorder failed.
+    """
+    _, bench_out = procs.stop("bench")
+    final: dict[str, Any] = {contract.ROAD_NODE: road_final, "free_running": spec.hardware}
+    if not spec.hardware:  # a bench we started: its exit count, or {} if it died unsaid
+        final[contract.BENCH_NODE] = contract.parse_result(bench_out)
+    published.write_text(json.dumps(final))  # the publishers' own final counts
+    _, sup_out = procs.stop("supervisor")
+    rerun_out = procs.stop("rerun")[1] if spec.rerun is not None else ""
+    rc, out = procs.stop("recorder", timeout=60)
+    if rc != 0:
+        raise VbenchError(f"recorder failed: {procs.log_tail('recorder')}")
+    summary = contract.parse_result(out, default={"outcome": "incomplete"})
+    return summary, {contract.SUPERVISOR_NODE: sup_out, "rerun": rerun_out}
+
+
+def with_cause(summary: dict[str, Any], ended_early: str) -> dict[str, Any]:
+    """The recorder's summary marked incomplete, its problems and reason led by
+    ``ended_early`` (the cause) and the setpoints that have no bench sample."""
+    got = {k: v.get("received", 0) for k, v in summary.get("topics", {}).items()}
+    sp = got.get(contract.ACTUATOR_SETPOINT.name, 0)
+    fb = got.get(contract.ACTUATOR_FEEDBACK.name, 0)
+    cause = f"{ended_early}: {sp - fb} of {sp} recorded setpoints have no bench sample"
+    reason = f"{cause}: {summary.get('outcome_reason', '')}"
+    return dict(
+        summary,
+        outcome="incomplete",
+        clean=False,
+        problems=[cause, *summary.get("problems", [])],
+        outcome_reason=reason,
+    )
+
+
 def _keep_logs(logdir: Path, bag: Path) -> None:
     """Move the run's node logs into ``bag/logs`` (if the bag folder exists)."""
     if bag.is_dir() and not (bag / "logs").exists():
         logdir.rename(bag / "logs")
         logdir.parent.rmdir()  # the empty hidden folder that held them
-
-
-def _last_json(text: str) -> dict[str, Any]:
-    lines = [ln for ln in (text or "").strip().splitlines() if ln.startswith("{")]
-    return json.loads(lines[-1]) if lines else {}
 
 
 def progress_line(pr: Progress, width: int = 30) -> str:
