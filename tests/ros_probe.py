@@ -24,6 +24,7 @@ import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Bool
@@ -57,7 +58,7 @@ class Track:
             self.c[i, : len(msg.effort[:2])] = msg.effort[:2]
 
 
-def main() -> None:
+def _args() -> argparse.Namespace:
     ap = argparse.ArgumentParser()
     ap.add_argument("--topic", action="append", required=True)
     ap.add_argument("--expect", type=int, required=True)
@@ -71,10 +72,12 @@ def main() -> None:
     ap.add_argument("--signal-pid", type=int, default=0)
     ap.add_argument("--signal-after", type=int, default=0)
     ap.add_argument("--signal", default="STOP")
-    a = ap.parse_args()
+    return ap.parse_args()
 
-    rclpy.init()
-    node = rclpy.create_node("vbench_test_probe")
+
+def _subscribe_tracks(node: Node, a: argparse.Namespace, last: dict[str, float]) -> list[Track]:
+    """One track per ``--topic``; the first one's count triggers the e-stop, the stop request
+    and the signal."""
     qos = QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
         depth=10_000,
@@ -90,7 +93,6 @@ def main() -> None:
     estop = node.create_publisher(Bool, "/vbench/estop", latched)
     stop = node.create_client(Trigger, "/vbench/road/stop")
     tracks: list[Track] = []
-    last = {"t": 0.0}
     for i, spec in enumerate(a.topic):
         name, kind = spec.rsplit(":", 1)
         tr = Track(kind, a.expect + 100_000)
@@ -107,6 +109,12 @@ def main() -> None:
                 os.kill(a.signal_pid, getattr(signal, f"SIG{a.signal}"))
 
         node.create_subscription(Imu if kind == "imu" else JointState, name, cb, qos)
+    return tracks
+
+
+def _kill_on_count(node: Node, a: argparse.Namespace) -> dict[str, int]:
+    """With ``--kill-pid``: SIGKILL it once the recorder has received ``--kill-at`` setpoints;
+    returns ``{"at": the count it was killed at, or -1}``."""
     killed = {"at": -1}
 
     def on_status(msg: DiagnosticArray) -> None:
@@ -128,6 +136,29 @@ def main() -> None:
         node.create_subscription(
             DiagnosticArray, contract.STATUS_RECORDER.name, on_status, status_qos
         )
+    return killed
+
+
+def _save(path: str, tracks: list[Track], killed: dict[str, int]) -> None:
+    out: dict[str, np.ndarray] = {}
+    for i, t in enumerate(tracks):
+        n = min(t.n, t.stamps.size)
+        out[f"t{i}_stamps"], out[f"t{i}_received"] = t.stamps[:n], np.array(t.n)
+        if t.kind == "imu":
+            out[f"t{i}_acc"], out[f"t{i}_cov0"] = t.a[:n], t.b[:n, 0]
+        else:
+            out[f"t{i}_pos"], out[f"t{i}_vel"], out[f"t{i}_eff"] = t.a[:n, :2], t.b[:n], t.c[:n]
+    out["recorded_at_kill"] = np.array(killed["at"])
+    np.savez(path, **out)
+
+
+def main() -> None:
+    a = _args()
+    rclpy.init()
+    node = rclpy.create_node("vbench_test_probe")
+    last = {"t": 0.0}
+    tracks = _subscribe_tracks(node, a, last)
+    killed = _kill_on_count(node, a)
     ex = EventsExecutor()
     ex.add_node(node)
     t_start = time.monotonic()
@@ -138,16 +169,7 @@ def main() -> None:
             break
         if last["t"] > 0.0 and now - last["t"] > a.idle_timeout:
             break
-    out: dict[str, np.ndarray] = {}
-    for i, t in enumerate(tracks):
-        n = min(t.n, t.stamps.size)
-        out[f"t{i}_stamps"], out[f"t{i}_received"] = t.stamps[:n], np.array(t.n)
-        if t.kind == "imu":
-            out[f"t{i}_acc"], out[f"t{i}_cov0"] = t.a[:n], t.b[:n, 0]
-        else:
-            out[f"t{i}_pos"], out[f"t{i}_vel"], out[f"t{i}_eff"] = t.a[:n, :2], t.b[:n], t.c[:n]
-    out["recorded_at_kill"] = np.array(killed["at"])
-    np.savez(a.out, **out)
+    _save(a.out, tracks, killed)
     node.destroy_node()
     rclpy.shutdown()
 
