@@ -34,12 +34,7 @@ ROAD_CLASS, SPEED_KMH, DURATION_S, SEED, FS = "D", 15.0, 30.0, 1, 1000
 RAMP_S = 2.0
 WINDOW = (1600, 1000)  # logical points; the viewer renders at 2 px per point
 T0_NS = 1_780_000_000_000_000_000
-STREAMS = (
-    contract.ACTUATOR_SETPOINT,
-    contract.ACTUATOR_FEEDBACK,
-    contract.ACCELEROMETER,
-    contract.DISPLACEMENT,
-)
+STREAMS = contract.STREAMS  # the four sample streams, setpoint first
 
 
 def simulated_bag(folder: Path, suspension: str, t0_ns: int) -> None:

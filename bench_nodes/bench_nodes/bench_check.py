@@ -18,7 +18,7 @@ from vbench_core import contract
 from vbench_core.conformance import Check, Endpoint, Seen, check_stream
 from vbench_ros import rostypes
 
-DRIVER_STREAMS = (contract.ACTUATOR_FEEDBACK, contract.ACCELEROMETER, contract.DISPLACEMENT)
+DRIVER_STREAMS = contract.BENCH_STREAMS
 
 
 class _Listener:

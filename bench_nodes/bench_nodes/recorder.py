@@ -58,12 +58,7 @@ from vbench_core.integrity import StampTracker, verdict
 from vbench_ros import rostypes
 from vbench_ros.spinning import run_node
 
-STREAMS = (
-    contract.ACTUATOR_SETPOINT,
-    contract.ACTUATOR_FEEDBACK,
-    contract.ACCELEROMETER,
-    contract.DISPLACEMENT,
-)
+STREAMS = contract.STREAMS  # the four sample streams, setpoint first
 ROAD_NODE, BENCH_NODE, SUPERVISOR = (
     contract.ROAD_NODE,
     contract.BENCH_NODE,
@@ -108,7 +103,7 @@ class RecorderNode(Node):
         run_info["recorder_start_ns"] = str(time.time_ns())
         self.published_file = Path(v["published_file"]) if v["published_file"] else None
         self.bag = BagWriter(Path(v["bag"]), contract.TOPICS, run_info)
-        period = 1e9 / int(v["fs_hz"])  # contract.stamp_ns: exact to 1 ns at any rate
+        period = 1e9 / int(v["fs_hz"])  # sampletime.stamp_ns: exact to 1 ns at any rate
         self.trackers = {t.name: StampTracker(period) for t in STREAMS}
         self.node_status: dict[str, dict[str, str]] = {}
         self.node_level: dict[str, int] = {}

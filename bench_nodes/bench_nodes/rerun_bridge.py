@@ -32,7 +32,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 
 from vbench_bag import cdr
-from vbench_core import contract
+from vbench_core import contract, sampletime
 from vbench_core.errors import VbenchError
 from vbench_ros.spinning import run_node
 
@@ -73,7 +73,7 @@ class RerunBridge(Node):
 
         self.rr = rr
         self.name = str(v["name"])
-        self.period = 1_000_000_000 // int(v["fs_hz"])
+        self.period = sampletime.period_ns(int(v["fs_hz"]))
         self.offsets = (float(v["wire_offset_m"]), float(v["rod_offset_m"]))
         self.kt = float(v["tyre_stiffness_n_per_m"])
         self.rec = rr.RecordingStream("vbench", recording_id=f"live-{self.name}")

@@ -49,7 +49,7 @@ from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
 from vbench_bag import cdr
-from vbench_core import contract
+from vbench_core import contract, sampletime
 from vbench_core.envelope import EnvelopeGuard, load_envelope
 from vbench_core.errors import VbenchError
 from vbench_core.playback import Player, Sample, settle
@@ -201,7 +201,7 @@ class RoadNode(Node):
         the host time since, taking the least-delayed of the recent feedback samples (a sample
         that arrived late, after a stall of either process, would put the clock behind)."""
         assert self.bench_clock_ns is not None
-        period = 1_000_000_000 // self.fs
+        period = sampletime.period_ns(self.fs)
         est = time.time_ns() + max(self._clock_offsets)
         return self.bench_clock_ns + max(0, -(-(est - self.bench_clock_ns) // period)) * period
 
@@ -257,7 +257,7 @@ class RoadNode(Node):
             self.guard_acted += 1
             if self.tripped is None:
                 self.trip(f"envelope guard at sample {s.k} (w={s.w_m:.4f} m)")
-        stamp = contract.stamp_ns(self.t0_ns, s.k, self.fs)
+        stamp = sampletime.stamp_ns(self.t0_ns, s.k, self.fs)
         self.pub.publish(self.codec.encode(*divmod(stamp, 1_000_000_000), (w,), (wd,)))
         self.sent += 1
 
@@ -297,7 +297,7 @@ class RoadNode(Node):
         """Publish every sample: paced by the sample clock (scaled by ``rate``) with catch-up,
         or, with ``flow_window`` > 0 (accelerated lockstep), as fast as the answers come."""
         if self.lead_s and self.bench_clock_ns is not None:
-            period = 1_000_000_000 // self.fs
+            period = sampletime.period_ns(self.fs)
             self.t0_ns = self.bench_now_ns() + round(self.lead_s * self.fs) * period
         else:
             self.t0_ns = self.get_clock().now().nanoseconds

@@ -388,10 +388,7 @@ def all_recorded(received: dict[str, int], sent: int, hardware: bool) -> bool:
     """Whether the recorder has received all ``sent`` setpoints and (a simulated bench) as many
     samples of every bench stream."""
     got = received.get(contract.ACTUATOR_SETPOINT.name, 0)
-    bench = min(
-        received.get(t.name, 0)
-        for t in (contract.ACTUATOR_FEEDBACK, contract.ACCELEROMETER, contract.DISPLACEMENT)
-    )
+    bench = min(received.get(t.name, 0) for t in contract.BENCH_STREAMS)
     return got >= sent and (hardware or bench >= sent)
 
 

@@ -30,7 +30,7 @@ from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
 from vbench_bag import cdr
-from vbench_core import contract
+from vbench_core import contract, sampletime
 from vbench_core.indicators import RunningRms
 from vbench_core.safety import SENSORS, Event, Supervisor, load_limits
 from vbench_ros import rostypes
@@ -75,7 +75,7 @@ class SupervisorNode(Node):
             Time, contract.SAFETY_CHECKED.name, rostypes.qos_profile(contract.SAFETY_CHECKED.qos)
         )
         self.acked_ns = -1
-        self.ack_ns = contract.SAFETY_ACK_EVERY * 1_000_000_000 // contract.SAMPLE_RATE_HZ
+        self.ack_ns = contract.SAFETY_ACK_EVERY * sampletime.period_ns(contract.SAMPLE_RATE_HZ)
         # raw bytes, decoded by vbench_bag.cdr: message objects cost more than the checks
         self.subs = {}
         for topic, cls, cb in (

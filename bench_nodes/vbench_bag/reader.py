@@ -40,12 +40,7 @@ from vbench_bag.scan import whole_file_crcs
 from vbench_core import contract
 
 MSG_PREFIX = 1 + 8 + 2 + 4 + 8 + 8  # opcode, length, channel id, sequence, log, publish time
-STREAMS = (
-    contract.ACTUATOR_SETPOINT,
-    contract.ACTUATOR_FEEDBACK,
-    contract.ACCELEROMETER,
-    contract.DISPLACEMENT,
-)
+STREAMS = contract.STREAMS  # the four sample streams, setpoint first
 
 
 class _CorruptError(Exception):

@@ -30,7 +30,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from vbench_core import contract
+from vbench_core import contract, sampletime
 
 RATE_TOL = 0.005
 """Allowed relative rate error on the stamps (0.5 %)."""
@@ -240,7 +240,7 @@ def check_motion(
         best, searched over +/- the lead) and ``tracking`` (RMS error at that lag, mm).
     """
     name = contract.ACTUATOR_FEEDBACK.name
-    period = 1_000_000_000 // fs_hz
+    period = sampletime.period_ns(fs_hz)
     if sp_t.size < fs_hz or fb_t.size < fs_hz:
         return [
             Check(

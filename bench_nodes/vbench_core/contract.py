@@ -218,6 +218,12 @@ SAFETY_CHECKED = Topic(
     f"(every {SAFETY_ACK_EVERY} samples; silent once tripped): the road node's safety gate",
 )
 
+STREAMS: tuple[Topic, ...] = (ACTUATOR_SETPOINT, ACTUATOR_FEEDBACK, ACCELEROMETER, DISPLACEMENT)
+"""The four sample streams, setpoint first: one per sample of the run, each stamped on the
+sample clock; what the recorder checks for gaps and the analysis puts on the run's grid."""
+BENCH_STREAMS: tuple[Topic, ...] = STREAMS[1:]
+"""The streams the bench (or its stand-in) publishes."""
+
 TOPICS: tuple[Topic, ...] = (
     ACTUATOR_SETPOINT,
     ACTUATOR_FEEDBACK,
@@ -234,11 +240,6 @@ actuator driver listens there."""
 
 ROAD_STOP_SERVICE = "/vbench/road/stop"
 """std_srvs/srv/Trigger: the road node tapers out from wherever it is."""
-
-
-def stamp_ns(t0_ns: int, k: int, fs_hz: int) -> int:
-    """Sample-clock stamp of sample ``k`` in ns: ``t0 + k / fs``, exact in integer arithmetic."""
-    return t0_ns + (k * 1_000_000_000) // fs_hz
 
 
 def result_line(result: dict[str, Any]) -> str:

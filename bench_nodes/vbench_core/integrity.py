@@ -1,6 +1,6 @@
 """Data integrity of a recording (pure Python): gaps in the sample clock, and counts.
 
-A stream topic's stamps step by ``1 / fs`` (``contract.stamp_ns``: exact to the nanosecond, so
+A stream topic's stamps step by ``1 / fs`` (``sampletime.stamp_ns``: exact to the nanosecond, so
 a step may differ from ``period_ns`` by the 1 ns of integer rounding). A larger step is a gap
 (samples missing). A stamp at or before the newest one is a duplicate, or a late sample that
 fills a hole (reordered: it is then no longer missing). A step that is not a whole number of
@@ -56,7 +56,7 @@ class StampTracker:
                 self.duplicates += 1
             return
         n = round(step / self.period_ns)
-        if n < 1 or abs(step - n * self.period_ns) > 1.0:  # 1 ns: contract.stamp_ns rounding
+        if n < 1 or abs(step - n * self.period_ns) > 1.0:  # 1 ns: sampletime.stamp_ns rounding
             self.off_clock += 1
         elif n > 1:
             self.gaps += 1

@@ -1,6 +1,6 @@
 """A run's sample grid: message stamps (ns) to sample indices on the run's own clock (numpy).
 
-The road node stamps setpoint ``k`` with ``contract.stamp_ns(t0, k, fs)``; the bench stamps its
+The road node stamps setpoint ``k`` with ``sampletime.stamp_ns(t0, k, fs)``; the bench stamps its
 samples on its own clock, to which the road's origin is aligned (the hardware path), or with
 the setpoint's stamp (lockstep). The grid has one slot per sample of the run, ``n = ramp-in +
 run + ramp-out`` samples from the run record, so an array built on it is bounded by the run's
@@ -30,9 +30,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-NS = 1_000_000_000
+from vbench_core.sampletime import nearest_index, offset_ns
+
 TOLERANCE_NS = 1
-"""``contract.stamp_ns`` rounds down to the nanosecond: two clocks with a common rate agree
+"""``sampletime.stamp_ns`` rounds down to the nanosecond: two clocks with a common rate agree
 within 1 ns once their constant phase is taken off (``integrity.StampTracker`` allows as much)."""
 AROUND_S = 60.0
 """A bench stream's samples within this long (s) of the run, or the run's own length if that
@@ -49,20 +50,6 @@ KINDS = {
 
 Findings = dict[str, dict[str, int]]
 """Per topic, counts of messages by kind (keys of :data:`KINDS`; only nonzero counts)."""
-
-
-def offset_ns(k: np.ndarray, fs_hz: int) -> np.ndarray:
-    """``contract.stamp_ns(0, k, fs_hz)`` (ns) for every sample index in ``k`` (int64), exact
-    and without overflow for any index a ROS stamp can give."""
-    a, b = np.divmod(np.asarray(k, dtype=np.int64), fs_hz)
-    return a * NS + (b * NS) // fs_hz
-
-
-def nearest_index(d_ns: np.ndarray, fs_hz: int) -> np.ndarray:
-    """The sample index nearest to each offset ``d_ns`` (ns) from the origin (int64); exact for
-    the offsets of :func:`offset_ns` (the inverse of ``contract.stamp_ns``)."""
-    q, r = np.divmod(np.asarray(d_ns, dtype=np.int64), NS)
-    return q * fs_hz + (2 * r * fs_hz + NS) // (2 * NS)
 
 
 def _on_clock(d_ns: np.ndarray, fs_hz: int) -> tuple[np.ndarray, np.ndarray]:

@@ -32,6 +32,7 @@ from collections import deque
 from dataclasses import dataclass, field
 from typing import Literal
 
+from vbench_core import sampletime
 from vbench_core.errors import ConfigError
 from vbench_core.playback import stop_taper
 
@@ -88,7 +89,7 @@ class SetpointBuffer:
             raise ConfigError(f"setpoint buffer: fs_hz must be > 0, got {self.fs_hz}")
         if not (math.isfinite(self.taper_s) and 0.0 < self.taper_s <= 10.0):
             raise ConfigError(f"setpoint buffer: taper_s must be in (0, 10] s, got {self.taper_s}")
-        self.period_ns = 1_000_000_000 // self.fs_hz
+        self.period_ns = sampletime.period_ns(self.fs_hz)
         self.n_taper = max(1, round(self.taper_s * self.fs_hz))
 
     def push(self, stamp_ns: int, w_m: float, wd_mps: float, now_ns: int) -> None:

@@ -34,7 +34,7 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Bool
 
 from vbench_bag import cdr
-from vbench_core import contract
+from vbench_core import contract, sampletime
 from vbench_core.errors import VbenchError
 from vbench_core.setpoint_buffer import SetpointBuffer
 from vbench_physics import kernel
@@ -163,7 +163,7 @@ class BenchNode(Node):
         if msg.data and self.mode == "free_running":
             self.estop_wall_ns = self.estop_wall_ns or time.time_ns()  # for the latency figure
             with self._lock:
-                self.buffer.trip(self.clock_ns + 1_000_000_000 // self.fs, "e-stop")
+                self.buffer.trip(self.clock_ns + sampletime.period_ns(self.fs), "e-stop")
 
     def publish_sample(self, s: BenchSample, sec: int, nanosec: int) -> None:
         """Publish one sample's feedback, accelerometer and displacement messages."""
@@ -197,7 +197,7 @@ class BenchNode(Node):
         while not stop.is_set():
             due = int((time.monotonic_ns() - start) / period) + 1
             while k < due:
-                stamp = contract.stamp_ns(t0_ns, k, self.fs)
+                stamp = sampletime.stamp_ns(t0_ns, k, self.fs)
                 with self._lock:
                     self.clock_ns = stamp
                     w, wd = self.buffer.tick(stamp)

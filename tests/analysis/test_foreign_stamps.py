@@ -33,12 +33,7 @@ MS = 1_000_000
 FAR_S = 2**31 - 1  # the largest stamp a ROS Time (int32 seconds) can hold, in 2038
 SP, FB = contract.ACTUATOR_SETPOINT.name, contract.ACTUATOR_FEEDBACK.name
 ACC, DISP = contract.ACCELEROMETER.name, contract.DISPLACEMENT.name
-STREAMS = (
-    contract.ACTUATOR_SETPOINT,
-    contract.ACTUATOR_FEEDBACK,
-    contract.ACCELEROMETER,
-    contract.DISPLACEMENT,
-)
+STREAMS = contract.STREAMS  # the four sample streams, setpoint first
 Extra = tuple[str, int, tuple[float, ...]]  # (topic, stamp ns, values: () for an empty array)
 
 

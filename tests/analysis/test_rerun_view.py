@@ -25,12 +25,7 @@ FS = 1000
 RAMP_IN, RUN, RAMP_OUT = 1000, 8000, 1000
 N = RAMP_IN + RUN + RAMP_OUT  # 10 s at 1 kHz
 ROAD_STEP_M = 2e-5  # road: a random walk (PSD ~ 1/f², like an ISO road at constant speed)
-STREAMS = (
-    contract.ACTUATOR_SETPOINT,
-    contract.ACTUATOR_FEEDBACK,
-    contract.ACCELEROMETER,
-    contract.DISPLACEMENT,
-)
+STREAMS = contract.STREAMS  # the four sample streams, setpoint first
 # (suspension, seed, FIR taps from road to sprung acceleration): a 3-sample delay, and
 # 0.5 + 0.25 z^-10 whose gain falls from 0.75 at 0 Hz to 0.49 at 30 Hz
 RUNS = (

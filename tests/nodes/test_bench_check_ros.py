@@ -71,7 +71,7 @@ def test_a_faulty_stand_in_is_caught(
     rc, rep = _check(ros_env)
     failed = _failed(rep)
     assert rc == 1 and rep["ok"] is False
-    for t in (contract.ACTUATOR_FEEDBACK, contract.ACCELEROMETER, contract.DISPLACEMENT):
+    for t in contract.BENCH_STREAMS:
         assert {(t.name, n) for n in must_fail} <= failed, failed
 
 

@@ -243,7 +243,7 @@ def test_hardware_run_is_complete_and_equals_the_offline_simulation(
             ]
         )
     assert np.all(np.diff(imu_t) == MS) and imu_t[0] < sp_t[0] and imu_t[-1] > sp_t[-1]
-    for topic in (contract.ACTUATOR_FEEDBACK, contract.ACCELEROMETER, contract.DISPLACEMENT):
+    for topic in contract.BENCH_STREAMS:
         t = bag.stamps[topic.name]
         in_run = (t >= sp_t[0]) & (t <= sp_t[-1])
         assert in_run.sum() == 30_000 and np.all(np.diff(t) == MS), topic.name

@@ -91,7 +91,7 @@ def test_bench_killed_mid_run_is_incomplete_exit_5(
     reason = s["outcome_reason"]
     assert f"the bench node ended mid-run (exit code {-signal.SIGKILL})" in reason
     assert f"{sp - fb} of {sp} recorded setpoints have no bench sample" in reason
-    for t in (contract.ACTUATOR_FEEDBACK, contract.ACCELEROMETER, contract.DISPLACEMENT):
+    for t in contract.BENCH_STREAMS:
         assert f"{t.name}: publisher's count unknown" in s["problems"]
     # the bag says so too (its own verdict, from the recorder)
     from vbench_bag.reader import load

@@ -18,19 +18,14 @@ import pytest
 from tests.conftest import BIN, REPO, Processes, vbench_exe
 from vbench_bag import cdr
 from vbench_bag.writer import BagWriter
-from vbench_core import contract
+from vbench_core import contract, sampletime
 
 pytestmark = pytest.mark.ros
 
 FS_HZ = 1000
 SECONDS = 10
 T0_NS = 1_700_000_000_000_000_000
-STREAMS = (
-    contract.ACTUATOR_SETPOINT,
-    contract.ACTUATOR_FEEDBACK,
-    contract.ACCELEROMETER,
-    contract.DISPLACEMENT,
-)
+STREAMS = contract.STREAMS  # the four sample streams, setpoint first
 PROBE = str(REPO / "tests" / "replay_probe.py")
 
 
@@ -53,7 +48,7 @@ def _rows(rng: np.random.Generator) -> list[tuple[str, bytes, int, int]]:
     imu = cdr.ImuCodec("sprung_mass")
     rows = [(contract.ESTOP.name, received(Bool(data=False)), T0_NS + 10_000, T0_NS)]
     for k in range(FS_HZ * SECONDS):
-        stamp = contract.stamp_ns(T0_NS, k, FS_HZ)
+        stamp = sampletime.stamp_ns(T0_NS, k, FS_HZ)
         sec, nsec = divmod(stamp, 1_000_000_000)
         w = 0.01 * math.sin(2 * math.pi * 1.5 * k / FS_HZ)
         lat = rng.integers(50_000, 600_000, size=4)  # receive latency (ns)
@@ -199,7 +194,7 @@ def test_replay_at_rate_1_loses_and_reorders_nothing(
     assert s["published"] == {n: len(msgs[n]) for n in names}
     got = np.load(tmp_path / "p.npz")
     for i, n in enumerate(names):
-        stamps = np.array([contract.stamp_ns(T0_NS, k, FS_HZ) for k in range(len(msgs[n]))])
+        stamps = np.array([sampletime.stamp_ns(T0_NS, k, FS_HZ) for k in range(len(msgs[n]))])
         assert got[f"t{i}_recv_ns"].size == stamps.size  # nothing lost
         np.testing.assert_array_equal(got[f"t{i}_stamp_ns"], stamps)  # nor reordered
     print(f"replay late p99 {s['late_p99_ms']} ms, max {s['late_max_ms']} ms (reported only)")
