@@ -70,6 +70,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from analysis import spectra
 from vbench_bag.reader import Bag
 from vbench_core import contract
 from vbench_core.errors import VbenchError
@@ -155,10 +156,9 @@ def welch_segment(n: int) -> int:
 
 
 def psd(x: np.ndarray, fs_hz: float) -> Spectrum:
-    """One-sided Welch PSD of ``x`` (unit²/Hz) over the bins that ``vbench view`` shows."""
-    from scipy.signal import welch
-
-    f, p = welch(x, fs=fs_hz, nperseg=welch_segment(x.size), detrend="constant")
+    """One-sided Welch PSD of ``x`` (unit²/Hz) over the bins that ``vbench view`` shows
+    (:func:`analysis.spectra.psd` with this view's segment length)."""
+    f, p = spectra.psd(x, fs_hz, welch_segment(x.size) / fs_hz)
     keep = _band(f)
     return Spectrum(f[keep], p[keep])
 
@@ -177,18 +177,12 @@ def transmissibility(road_m: np.ndarray, accel_mps2: np.ndarray, fs_hz: float) -
     coherence of at least ``MIN_COHERENCE`` are kept: above the road's band the input carries
     no power and the ratio is noise.
     """
-    from scipy.signal import csd, welch
-
     x = np.diff(road_m, 2) * fs_hz**2
     a = accel_mps2[1:-1]
-    n = welch_segment(x.size)
-    f, s_xx = welch(x, fs=fs_hz, nperseg=n, detrend="constant")
-    _, s_aa = welch(a, fs=fs_hz, nperseg=n, detrend="constant")
-    _, s_xa = csd(x, a, fs=fs_hz, nperseg=n, detrend="constant")
-    with np.errstate(divide="ignore", invalid="ignore"):
-        coh = np.abs(s_xa) ** 2 / (s_xx * s_aa)
-        keep = _band(f) & (coh >= MIN_COHERENCE)
-        return Spectrum(f[keep], np.abs(s_xa[keep] / s_xx[keep]))
+    f, s_xx, s_aa, s_xa, _ = spectra.cross_spectra(x, a, fs_hz, welch_segment(x.size) / fs_hz)
+    h1, coh = spectra.h1_coherence(s_xx, s_aa, s_xa)
+    keep = _band(f) & (coh >= MIN_COHERENCE)
+    return Spectrum(f[keep], np.abs(h1[keep]))
 
 
 def _safe(name: str) -> str:
