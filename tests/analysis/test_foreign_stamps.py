@@ -22,8 +22,9 @@ from vbench_bag.cdr import IMU_DOUBLES, IMU_LINEAR_ACCEL, ImuCodec, JointStateCo
 from vbench_bag.reader import load
 from vbench_bag.writer import BagWriter
 from vbench_cli.run import bag_metrics, print_summary
-from vbench_core import contract
-from vbench_core.samplegrid import SampleClock, describe, find_origin, offset_ns, place
+from vbench_core import contract, sampletime
+from vbench_core.samplegrid import SampleClock, describe, find_origin, place
+from vbench_core.sampletime import offset_ns
 
 FS = 1000
 RAMP_IN, RUN, RAMP_OUT = 1000, 8000, 1000
@@ -42,11 +43,11 @@ Extra = tuple[str, int, tuple[float, ...]]  # (topic, stamp ns, values: () for a
 
 @pytest.mark.parametrize("fs", [1000, 1024, 999, 48_000])
 def test_offsets_are_contract_stamps_and_their_nearest_index_is_exact(fs: int) -> None:
-    """``offset_ns`` is ``contract.stamp_ns`` at any rate (also ones that do not divide 1e9),
+    """``offset_ns`` is ``sampletime.stamp_ns`` at any rate (also ones that do not divide 1e9),
     and a stamp 1 ns off the clock still finds its sample; the largest and smallest ROS stamps
     do not overflow."""
     k = np.unique([0, 1, 2, 3, 999, fs - 1, fs, 12_345_677, 3 * fs + 7])
-    want = np.array([contract.stamp_ns(T0, int(i), fs) for i in k])
+    want = np.array([sampletime.stamp_ns(T0, int(i), fs) for i in k])
     got = T0 + offset_ns(k, fs)
     assert np.array_equal(got, want)
     clock = SampleClock(T0, fs, int(k.max()) + 1)
@@ -171,12 +172,12 @@ def write_bag(folder: Path, extra: Sequence[Extra] = (), edit: Callable | None =
     }
     bw = BagWriter(folder, STREAMS, info)
     for k in range(N):
-        ns = contract.stamp_ns(T0, k, FS)
+        ns = sampletime.stamp_ns(T0, k, FS)
         for topic, values in own.items():
             v = values(k)
             v = edit(topic, k, v) if edit is not None else v
             bw.write(topic, encode(topic, ns, v), ns, ns)
-    log = contract.stamp_ns(T0, N, FS)
+    log = sampletime.stamp_ns(T0, N, FS)
     for topic, stamp, values in extra:
         bw.write(topic, encode(topic, stamp, values), log, log)
     bw.close({"outcome": "incomplete"})
@@ -198,7 +199,7 @@ def _empty_at(topic: str, ks: set[int]) -> Callable:
 
 
 def _on(k: int) -> int:
-    return contract.stamp_ns(T0, k, FS)
+    return sampletime.stamp_ns(T0, k, FS)
 
 
 ZEROS: list[Extra] = [(SP, 0, (0.0,))] * 300  # the rogue publisher of defect 9: unset stamps

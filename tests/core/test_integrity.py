@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from vbench_core import contract
+from vbench_core import sampletime
 from vbench_core.integrity import MAX_EVENTS, StampTracker, verdict
 
 P = 1_000_000  # ns, 1 kHz
@@ -14,7 +14,7 @@ T0 = 1_700_000_000_123_456_789
 def _track(ks: list[int], fs: int = 1000) -> StampTracker:
     tr = StampTracker(1e9 / fs)
     for k in ks:
-        tr.add(contract.stamp_ns(T0, k, fs))
+        tr.add(sampletime.stamp_ns(T0, k, fs))
     return tr
 
 
@@ -26,7 +26,7 @@ def test_a_clean_stream_is_clean() -> None:
 
 @pytest.mark.parametrize("fs", [1000, 3000, 7])
 def test_rates_that_do_not_divide_a_second_are_not_gaps(fs: int) -> None:
-    """contract.stamp_ns rounds k/fs down to the ns: steps of 333333 and 333334 ns at 3 kHz are
+    """sampletime.stamp_ns rounds k/fs down to the ns: steps of 333333 and 333334 ns at 3 kHz are
     one period each (a tracker on the integer period saw a gap at every third sample)."""
     tr = _track(list(range(2000)), fs)
     assert (tr.gaps, tr.missing, tr.disorder) == (0, 0, 0)
@@ -37,8 +37,8 @@ def test_gaps_count_every_missing_sample() -> None:
     tr = _track(ks)
     assert (tr.count, tr.gaps, tr.missing, tr.disorder) == (27, 2, 13, 0)
     assert tr.events == [
-        (contract.stamp_ns(T0, 13, 1000), 3),
-        (contract.stamp_ns(T0, 30, 1000), 10),
+        (sampletime.stamp_ns(T0, 13, 1000), 3),
+        (sampletime.stamp_ns(T0, 30, 1000), 10),
     ]
     clean, problems = verdict({"/a": tr}, {"/a": 40})
     assert not clean
@@ -70,7 +70,7 @@ def test_a_late_sample_fills_its_hole() -> None:
     clean, problems = verdict({"/a": tr}, {"/a": 5})
     assert not clean and problems == ["/a: 1 sample(s) received out of order"]
     # the same late sample again is a duplicate: its hole is already filled
-    tr.add(contract.stamp_ns(T0, 2, 1000))
+    tr.add(sampletime.stamp_ns(T0, 2, 1000))
     assert (tr.missing, tr.duplicates, tr.reordered) == (0, 1, 1)
 
 
