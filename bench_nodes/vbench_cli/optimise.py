@@ -28,7 +28,7 @@ from vbench_core.errors import ConfigError, VbenchError
 
 OUTPUTS = ("front.csv", "front.png", "clusters.csv", "chosen.yaml")
 CHECKPOINT = "resume.npz"
-BENCH_ZDT = Path(__file__).resolve().parents[3] / "analysis" / "bench" / "bench_zdt.py"
+BENCH_ZDT = Path(__file__).resolve().parents[2] / "analysis" / "bench" / "bench_zdt.py"
 
 
 def register(sub: argparse._SubParsersAction) -> None:

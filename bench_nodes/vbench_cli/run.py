@@ -131,7 +131,7 @@ def git_describe() -> str:
             capture_output=True,
             text=True,
             timeout=10,
-            cwd=Path(__file__).resolve().parents[3],
+            cwd=Path(__file__).resolve().parents[2],
         )
         return out.stdout.strip() or "unknown"
     except (OSError, subprocess.SubprocessError):

@@ -7,7 +7,7 @@ import re
 from pathlib import Path
 
 from tests.conftest import source_files
-from vbench_core import contract
+from vbench_core import contract, sampletime
 from vbench_ros import rostypes
 
 
@@ -23,9 +23,9 @@ def test_every_topic_type_imports_and_is_a_common_interface() -> None:
 
 def test_stamps_are_exact_sample_clock_times() -> None:
     t0 = 1_700_000_000_123_456_789
-    stamps = [contract.stamp_ns(t0, k, 1000) for k in range(5000)]
+    stamps = [sampletime.stamp_ns(t0, k, 1000) for k in range(5000)]
     assert all(b - a == 1_000_000 for a, b in itertools.pairwise(stamps))
-    assert contract.stamp_ns(t0, 3, 3) == t0 + 1_000_000_000  # integer arithmetic, no drift
+    assert sampletime.stamp_ns(t0, 3, 3) == t0 + 1_000_000_000  # integer arithmetic, no drift
 
 
 def test_qos_profiles_build() -> None:
