@@ -23,7 +23,8 @@ import numpy as np
 from vbench_core.indicators import analysis_window, from_states
 from vbench_core.playback import played, ramp_samples
 from vbench_core.road import generate, make_spec
-from vbench_physics import hydropneumatic, kernel
+from vbench_physics import hydropneumatic
+from vbench_physics.kernel import hp_strut
 from vbench_physics.model import simulate
 from vbench_physics.suspension import SuspensionConfig, load_suspension
 from vbench_physics.vehicle import load_actuator, load_vehicle
@@ -136,7 +137,7 @@ def statics_table(speed_kmh: float, seeds: list[int]) -> str:
             _, _, ar = hydropneumatic.areas(cfg.values)
             k_strut = hydropneumatic.stiffness_eq3(cfg.values, veh, 0.0)
             h = 1e-6
-            k_wheel = (kernel.hp_force(p, h, 0, 0) - kernel.hp_force(p, -h, 0, 0)) / (2 * h)
+            k_wheel = (hp_strut.hp_force(p, h, 0, 0) - hp_strut.hp_force(p, -h, 0, 0)) / (2 * h)
             out.append(
                 f"| {reading} | {d1 * 1e3:.0f} | {ratio:.3f} | "
                 f"{(ps - hydropneumatic.P_ATM_PA) * ar / 1e3:.2f} | {k_strut / 1e3:.2f} | "

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vbench_physics import kernel
+from vbench_physics.kernel import hp_strut, layout
 from vbench_physics.suspension import SuspensionConfig, load_suspension
 from vbench_physics.vehicle import Vehicle, load_vehicle
 
@@ -25,7 +25,7 @@ def _variant(base: SuspensionConfig, **changes: float) -> SuspensionConfig:
 def elastic_force(cfg: SuspensionConfig, veh: Vehicle, x_m: np.ndarray) -> np.ndarray:
     """Gas (elastic) force (N) against compression x (m), at zero velocity."""
     _, p, _ = cfg.bind(veh)
-    return np.array([kernel.hp_force(p, float(x), 0.0, 0.0) for x in x_m])
+    return np.array([hp_strut.hp_force(p, float(x), 0.0, 0.0) for x in x_m])
 
 
 def damping_force(
@@ -35,9 +35,9 @@ def damping_force(
     _, p, _ = cfg.bind(veh)
     if two_orifice:
         p = p.copy()
-        p[kernel.H_O6] = 0.0
-    static = kernel.hp_force(p, 0.0, 0.0, 0.0)
-    return np.array([kernel.hp_force(p, 0.0, float(v), 0.0) - static for v in v_mps])
+        p[layout.H_O6] = 0.0
+    static = hp_strut.hp_force(p, 0.0, 0.0, 0.0)
+    return np.array([hp_strut.hp_force(p, 0.0, float(v), 0.0) - static for v in v_mps])
 
 
 def plot_curves(out: Path) -> Path:

@@ -38,7 +38,7 @@ from vbench_bag import cdr
 from vbench_core import contract
 from vbench_core.errors import VbenchError
 from vbench_core.setpoint_buffer import SetpointBuffer
-from vbench_physics import kernel
+from vbench_physics.kernel import layout
 from vbench_physics.model import Bench, BenchSample
 from vbench_physics.sensors import load_sensors
 from vbench_physics.suspension import load_suspension
@@ -172,9 +172,9 @@ class BenchNode(Node):
         fb = self.fb_codec.encode(
             sec,
             nanosec,
-            (float(o[kernel.O_XA]),),
-            (float(o[kernel.O_VA]),),
-            (float(o[kernel.O_FACT]),),
+            (float(o[layout.O_XA]),),
+            (float(o[layout.O_VA]),),
+            (float(o[layout.O_FACT]),),
         )
         d = self.imu_doubles
         base = cdr.IMU_LINEAR_ACCEL

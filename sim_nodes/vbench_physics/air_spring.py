@@ -5,8 +5,8 @@ chamber's is fixed. Each chamber's gas follows a polytropic law in its own densi
 ``p = p_s (rho / rho_s)^n`` (n = 1.4), and gas mass moves between them through the orifice as a
 turbulent orifice flow ``mdot = C_d A sqrt(2 rho_up dp)``, regularised for |dp| below 50 Pa.
 The orifice law is compressible (isentropic nozzle flow with choking, see
-``kernel.air_orifice_flow``), valid at every pressure ratio; the exponent is the chambers'
-polytropic index (1.4, adiabatic air). The discharge
+``kernel.air_chambers.air_orifice_flow``), valid at every pressure ratio; the exponent is the
+chambers' polytropic index (1.4, adiabatic air). The discharge
 coefficient is the sharp-edged orifice's, 0.62 (ISO 5167-2's Reader-Harris/Gallagher value
 tends to 0.596 for a small orifice at high Reynolds number; 0.61-0.65 is the handbook range,
 e.g. Perry's Chemical Engineers' Handbook, section 10): the 4.5 mm throttle of Table 5 is a
@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from vbench_physics import kernel
+from vbench_physics.kernel import layout
 
 P_ATM_PA = 101_325.0
 R_AIR_J_PER_KG_K = 287.05
@@ -59,15 +59,15 @@ def pack(values: dict[str, float], vehicle: object) -> tuple[np.ndarray, np.ndar
     ps = values["static_gauge_pressure_pa"] + P_ATM_PA
     rho_s = ps / (R_AIR_J_PER_KG_K * T_K)
     ao = math.pi * values["orifice_diameter_m"] ** 2 / 4.0
-    p = np.zeros(kernel.N_PARAM)
-    p[kernel.A_AE], p[kernel.A_VM] = ae, values["main_volume_m3"]
-    p[kernel.A_VA], p[kernel.A_PS], p[kernel.A_RHOS] = values["auxiliary_volume_m3"], ps, rho_s
-    p[kernel.A_N], p[kernel.A_PATM] = values["polytropic_index"], P_ATM_PA
-    p[kernel.A_KO] = values["discharge_coefficient"] * ao
-    p[kernel.A_PEPS] = P_EPS_PA
-    p[kernel.A_CMAX] = values["travel_m"] / 2.0
-    p[kernel.A_KSTOP] = END_STOP_STIFFNESS_N_PER_M
-    p[kernel.A_MSG] = ms * g
+    p = np.zeros(layout.N_PARAM)
+    p[layout.A_AE], p[layout.A_VM] = ae, values["main_volume_m3"]
+    p[layout.A_VA], p[layout.A_PS], p[layout.A_RHOS] = values["auxiliary_volume_m3"], ps, rho_s
+    p[layout.A_N], p[layout.A_PATM] = values["polytropic_index"], P_ATM_PA
+    p[layout.A_KO] = values["discharge_coefficient"] * ao
+    p[layout.A_PEPS] = P_EPS_PA
+    p[layout.A_CMAX] = values["travel_m"] / 2.0
+    p[layout.A_KSTOP] = END_STOP_STIFFNESS_N_PER_M
+    p[layout.A_MSG] = ms * g
     z = np.array([rho_s * values["main_volume_m3"], rho_s * values["auxiliary_volume_m3"]])
     return p, z
 

@@ -53,7 +53,7 @@ import math
 import numpy as np
 
 from vbench_core.errors import ConfigError
-from vbench_physics import kernel
+from vbench_physics.kernel import layout
 
 P_ATM_PA = 101_325.0
 END_STOP_STIFFNESS_N_PER_M = 5.0e6
@@ -109,7 +109,7 @@ def areas(values: dict[str, float]) -> tuple[float, float, float]:
 
 
 def slender_coefficients(values: dict[str, float]) -> dict[str, float]:
-    """Coefficients of the slender-orifice law for flow Q (m^3/s), see kernel.slender_dp:
+    """Coefficients of the slender-orifice law for flow Q (m^3/s), see kernel.hp_strut.slender_dp:
     ``lam`` (Pa s/m^3, Hagen-Poiseuille 128 mu L / (pi d^4)), ``turb`` (Blasius, Pa (s/m^3)^1.75),
     ``minor`` (K rho / (2 A^2), Pa s^2/m^6), ``re`` (Reynolds number per m^3/s) and ``fric``
     ((L/d) rho / (2 A^2), so that the friction drop is ``fric f Q^2``)."""
@@ -165,20 +165,20 @@ def pack(values: dict[str, float], vehicle: object) -> tuple[np.ndarray, np.ndar
     az = math.pi * values["orifice_4_diameter_m"] ** 2 / 4.0
     rho = values["oil_density_kg_per_m3"]
     sc = slender_coefficients(values)
-    p = np.zeros(kernel.N_PARAM)
-    p[kernel.H_A2], p[kernel.H_A1], p[kernel.H_AR] = a2, a1, ar
-    p[kernel.H_PS], p[kernel.H_VS], p[kernel.H_R] = ps, vs, values["polytropic_index"]
-    p[kernel.H_PATM], p[kernel.H_RHO] = P_ATM_PA, rho
-    p[kernel.H_K4] = rho / (2.0 * (values["discharge_coefficient"] * az) ** 2)
-    p[kernel.H_JLAM], p[kernel.H_JTURB], p[kernel.H_JMINOR] = sc["lam"], sc["turb"], sc["minor"]
-    p[kernel.H_JRE], p[kernel.H_JFRIC] = sc["re"], sc["fric"]
+    p = np.zeros(layout.N_PARAM)
+    p[layout.H_A2], p[layout.H_A1], p[layout.H_AR] = a2, a1, ar
+    p[layout.H_PS], p[layout.H_VS], p[layout.H_R] = ps, vs, values["polytropic_index"]
+    p[layout.H_PATM], p[layout.H_RHO] = P_ATM_PA, rho
+    p[layout.H_K4] = rho / (2.0 * (values["discharge_coefficient"] * az) ** 2)
+    p[layout.H_JLAM], p[layout.H_JTURB], p[layout.H_JMINOR] = sc["lam"], sc["turb"], sc["minor"]
+    p[layout.H_JRE], p[layout.H_JFRIC] = sc["re"], sc["fric"]
     tau = values["levelling_time_constant_s"]
-    p[kernel.H_ITAU] = 1.0 / tau if tau > 0.0 else 0.0
-    p[kernel.H_CMAX] = values["stroke_m"] / 2.0
-    p[kernel.H_KSTOP] = END_STOP_STIFFNESS_N_PER_M
-    p[kernel.H_MSG] = ms * g
-    p[kernel.H_RATIO] = ratio
-    p[kernel.H_O6] = 1.0
+    p[layout.H_ITAU] = 1.0 / tau if tau > 0.0 else 0.0
+    p[layout.H_CMAX] = values["stroke_m"] / 2.0
+    p[layout.H_KSTOP] = END_STOP_STIFFNESS_N_PER_M
+    p[layout.H_MSG] = ms * g
+    p[layout.H_RATIO] = ratio
+    p[layout.H_O6] = 1.0
     return p, np.zeros(2)
 
 

@@ -2,8 +2,8 @@
 
 One entry point for ``vbench simulate``, ``vbench run`` (run metadata) and the optimiser: the
 highest and lowest absolute chamber pressure, the highest gas pressure and rod force, and the
-flow-regime figure (see :mod:`vbench_physics.kernel`, ``AUX_*``) go in, each limit's margin comes
-out (``value / allowed - 1``, violated above 0). Pure Python, no ROS.
+flow-regime figure (see :mod:`vbench_physics.kernel.layout`, ``AUX_*``) go in, each limit's
+margin comes out (``value / allowed - 1``, violated above 0). Pure Python, no ROS.
 """
 
 from __future__ import annotations
@@ -13,7 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from vbench_physics import air_spring, hydropneumatic, kernel
+from vbench_physics import air_spring, hydropneumatic
+from vbench_physics.kernel import layout
 from vbench_physics.suspension import SuspensionConfig
 from vbench_physics.vehicle import Vehicle
 
@@ -62,7 +63,7 @@ def static_pressure_pa(susp: SuspensionConfig, vehicle: Vehicle) -> float:
 
 
 def from_extremes(susp: SuspensionConfig, vehicle: Vehicle, ext: np.ndarray) -> LimitReport:
-    """The report from the five run extremes (kernel.N_RES columns 11-15, in that order)."""
+    """The report from the five run extremes (layout.N_RES columns 11-15, in that order)."""
     pmax, pmin, pgas, frod, reg = (float(x) for x in ext)
     ps = static_pressure_pa(susp, vehicle)
     if susp.type == "hydropneumatic":
@@ -77,14 +78,14 @@ def from_extremes(susp: SuspensionConfig, vehicle: Vehicle, ext: np.ndarray) -> 
 
 
 def extremes_of(aux: np.ndarray, kind: str) -> np.ndarray:
-    """Run extremes (as kernel.metrics_one accumulates them) from a trace's auxiliaries."""
-    reg = aux[:, kernel.AUX_REG]
+    """Run extremes (as kernel.runs.metrics_one accumulates them) from a trace's auxiliaries."""
+    reg = aux[:, layout.AUX_REG]
     return np.array(
         [
-            aux[:, kernel.AUX_PMAX].max(),
-            aux[:, kernel.AUX_PMIN].min(),
-            aux[:, kernel.AUX_PGAS].max(),
-            aux[:, kernel.AUX_FROD].max(),
+            aux[:, layout.AUX_PMAX].max(),
+            aux[:, layout.AUX_PMIN].min(),
+            aux[:, layout.AUX_PGAS].max(),
+            aux[:, layout.AUX_FROD].max(),
             reg.min() if kind == "air_spring" else reg.max(),
         ]
     )

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from vbench_physics import kernel
+from vbench_physics.kernel import layout
 
 SCHEMA = {
     "type": ("linear",),
@@ -15,7 +15,7 @@ SCHEMA = {
 
 def pack(values: dict[str, float], _vehicle: object) -> tuple[np.ndarray, np.ndarray]:
     """Kernel parameters and initial internal states (none)."""
-    p = np.zeros(kernel.N_PARAM)
-    p[kernel.L_K] = values["stiffness_n_per_m"]
-    p[kernel.L_C] = values["damping_n_s_per_m"]
+    p = np.zeros(layout.N_PARAM)
+    p[layout.L_K] = values["stiffness_n_per_m"]
+    p[layout.L_C] = values["damping_n_s_per_m"]
     return p, np.zeros(2)

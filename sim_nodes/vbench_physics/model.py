@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vbench_physics import kernel
+from vbench_physics.kernel import layout, runs, stepping
 from vbench_physics.sensors import NoiseStream, Reading, Readings, Sensors, read, read_one
 from vbench_physics.suspension import SuspensionConfig
 from vbench_physics.vehicle import Actuator, Vehicle, pack
@@ -41,7 +41,7 @@ class Response:
     end_stop: np.ndarray
     sensors: Readings | None
     aux: np.ndarray | None = None
-    """(n, kernel.N_AUX): chamber pressures, gas pressure, rod force, regime (kernel.AUX_*)."""
+    """(n, layout.N_AUX): chamber pressures, gas pressure, rod force, regime (layout.AUX_*)."""
 
     @property
     def deflection_m(self) -> np.ndarray:
@@ -63,7 +63,7 @@ def _f64(a: np.ndarray) -> np.ndarray:
 
 
 def _y0(z: np.ndarray) -> np.ndarray:
-    y = np.zeros(kernel.N_STATE)
+    y = np.zeros(layout.N_STATE)
     y[6:8] = z
     return y
 
@@ -82,14 +82,14 @@ def simulate(
     kind, p, z = suspension.bind(vehicle)
     v = pack(vehicle, actuator)
     w, wd = _f64(w_m), _f64(w_dot_mps)
-    out = kernel.run_trace(kind, _f64(p), v, _y0(z), w, wd, 1.0 / fs_hz)
-    cols = [out[:, i] for i in range(kernel.O_PMAX)]
+    out = runs.run_trace(kind, _f64(p), v, _y0(z), w, wd, 1.0 / fs_hz)
+    cols = [out[:, i] for i in range(layout.O_PMAX)]
     xs, vs, a_s, xu, vu, xa, va, fsus, ft, fact, lift, stop = cols
     rd = None
     if sensors is not None:
         noise = NoiseStream(noise_seed).take(w.size)
         rd = read(sensors, fs_hz, a_s, xs - xu, xu - xa, noise)
-    aux = np.ascontiguousarray(out[:, kernel.O_PMAX :])
+    aux = np.ascontiguousarray(out[:, layout.O_PMAX :])
     return Response(
         fs_hz, w, xs, vs, a_s, xu, vu, xa, va, fsus, ft, fact, lift > 0.5, stop > 0.5, rd, aux
     )
@@ -107,7 +107,7 @@ class BatchMetrics:
     end_stop_samples: np.ndarray
     extremes: np.ndarray
     """(m, 5) over the whole run: highest and lowest chamber pressure, highest gas pressure
-    (Pa), highest rod force (N) and the extreme regime figure (see kernel.N_RES)."""
+    (Pa), highest rod force (N) and the extreme regime figure (see layout.N_RES)."""
 
 
 def simulate_batch(
@@ -124,7 +124,7 @@ def simulate_batch(
     ps = _f64(np.stack([s[1] for s in suspensions]))
     y0s = _f64(np.stack([_y0(s[2]) for s in suspensions]))
     v = pack(vehicle, actuator)
-    res = kernel.run_metrics(
+    res = runs.run_metrics(
         kinds,
         ps,
         v,
@@ -157,7 +157,7 @@ def simulate_batch(
 class BenchSample:
     """One lockstep output: true states (see Response) and this sample's sensor readings."""
 
-    out: np.ndarray  # kernel outputs, see kernel.O_*
+    out: np.ndarray  # kernel outputs, see layout.O_*
     readings: Reading
 
 
@@ -177,17 +177,17 @@ class Bench:
         self.p = _f64(p)
         self.v = pack(vehicle, actuator)
         self.y = _y0(z)
-        self.k = np.empty(kernel.N_K)
-        kernel.start_derivative(self.kind, self.p, self.v, self.y, self.k)
+        self.k = np.empty(layout.N_K)
+        stepping.start_derivative(self.kind, self.p, self.v, self.y, self.k)
         self.dt = 1.0 / fs_hz
         self.fs = fs_hz
         self.sensors = sensors
         self.noise = NoiseStream(noise_seed)
-        self.out = np.zeros(kernel.N_OUT)
+        self.out = np.zeros(layout.N_OUT)
         self.r_prev = 0.0
         self.rd_prev = 0.0
         # load the compiled kernel now (from numba's cache), not on the first setpoint
-        kernel.step_once(
+        runs.step_once(
             self.kind,
             self.p,
             self.v,
@@ -203,7 +203,7 @@ class Bench:
 
     def step(self, w_m: float, w_dot_mps: float) -> BenchSample:
         """Advance to the next sample with setpoint (w, w_dot); returns its outputs."""
-        kernel.step_once(
+        runs.step_once(
             self.kind,
             self.p,
             self.v,
@@ -221,9 +221,9 @@ class Bench:
         rd = read_one(
             self.sensors,
             self.fs,
-            float(o[kernel.O_AS]),
-            float(o[kernel.O_XS] - o[kernel.O_XU]),
-            float(o[kernel.O_XU] - o[kernel.O_XA]),
+            float(o[layout.O_AS]),
+            float(o[layout.O_XS] - o[layout.O_XU]),
+            float(o[layout.O_XU] - o[layout.O_XA]),
             self.noise.take(1)[0],
         )
         return BenchSample(o.copy(), rd)
@@ -246,9 +246,9 @@ def warm_up() -> None:
             simulate(veh, cfg, w, w, 1000.0, act)
             simulate_batch(veh, [cfg.bind(veh)], w, w, 1000.0, act, (0, n))
             kind, p, z = cfg.bind(veh)
-            y, k, out = _y0(z), np.empty(kernel.N_K), np.zeros(kernel.N_OUT)
-            kernel.start_derivative(kind, p, pack(veh, act), y, k)
-            kernel.step_once(kind, p, pack(veh, act), y, k, 0.0, 0.0, 0.0, 0.0, 1e-3, out)
+            y, k, out = _y0(z), np.empty(layout.N_K), np.zeros(layout.N_OUT)
+            stepping.start_derivative(kind, p, pack(veh, act), y, k)
+            runs.step_once(kind, p, pack(veh, act), y, k, 0.0, 0.0, 0.0, 0.0, 1e-3, out)
 
 
 if __name__ == "__main__":

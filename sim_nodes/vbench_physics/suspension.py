@@ -10,14 +10,15 @@ import numpy as np
 
 from vbench_core.errors import ConfigError
 from vbench_core.yamlconfig import read_yaml, validate
-from vbench_physics import air_spring, hydropneumatic, kernel, linear
+from vbench_physics import air_spring, hydropneumatic, linear
+from vbench_physics.kernel import layout
 from vbench_physics.vehicle import CONFIG_DIR, Vehicle
 
 SUSPENSION_DIR = CONFIG_DIR / "suspensions"
 TYPES: dict[str, tuple[int, Any]] = {
-    "linear": (kernel.LINEAR, linear),
-    "hydropneumatic": (kernel.HYDROPNEUMATIC, hydropneumatic),
-    "air_spring": (kernel.AIR_SPRING, air_spring),
+    "linear": (layout.LINEAR, linear),
+    "hydropneumatic": (layout.HYDROPNEUMATIC, hydropneumatic),
+    "air_spring": (layout.AIR_SPRING, air_spring),
 }
 
 

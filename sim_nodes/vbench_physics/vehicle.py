@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from vbench_core.yamlconfig import read_yaml, validate
-from vbench_physics import kernel
+from vbench_physics.kernel import layout
 
 CONFIG_DIR = Path(__file__).with_name("config")
 
@@ -81,19 +81,19 @@ def load_actuator(path: str | Path | None = None, mode: str | None = None) -> Ac
 
 def pack(vehicle: Vehicle, actuator: Actuator) -> np.ndarray:
     """The kernel's vehicle/actuator parameter vector."""
-    v = np.zeros(kernel.N_VEH)
-    v[kernel.V_MS] = vehicle.sprung_mass_kg
-    v[kernel.V_MU] = vehicle.unsprung_mass_kg
-    v[kernel.V_KT] = vehicle.tyre_stiffness_n_per_m
-    v[kernel.V_CT] = vehicle.tyre_damping_n_s_per_m
-    v[kernel.V_G] = vehicle.gravity_mps2
-    v[kernel.V_ACT] = 0.0 if actuator.mode == "ideal" else 1.0
-    v[kernel.V_WA] = 2.0 * np.pi * actuator.bandwidth_hz
-    v[kernel.V_ZA] = actuator.damping_ratio
-    v[kernel.V_STROKE] = actuator.stroke_m
-    v[kernel.V_FMAX] = actuator.force_limit_n
-    v[kernel.V_MP] = actuator.platen_mass_kg
-    v[kernel.V_IMS] = 1.0 / vehicle.sprung_mass_kg
-    v[kernel.V_IMU] = 1.0 / vehicle.unsprung_mass_kg
-    v[kernel.V_IMP] = 1.0 / actuator.platen_mass_kg
+    v = np.zeros(layout.N_VEH)
+    v[layout.V_MS] = vehicle.sprung_mass_kg
+    v[layout.V_MU] = vehicle.unsprung_mass_kg
+    v[layout.V_KT] = vehicle.tyre_stiffness_n_per_m
+    v[layout.V_CT] = vehicle.tyre_damping_n_s_per_m
+    v[layout.V_G] = vehicle.gravity_mps2
+    v[layout.V_ACT] = 0.0 if actuator.mode == "ideal" else 1.0
+    v[layout.V_WA] = 2.0 * np.pi * actuator.bandwidth_hz
+    v[layout.V_ZA] = actuator.damping_ratio
+    v[layout.V_STROKE] = actuator.stroke_m
+    v[layout.V_FMAX] = actuator.force_limit_n
+    v[layout.V_MP] = actuator.platen_mass_kg
+    v[layout.V_IMS] = 1.0 / vehicle.sprung_mass_kg
+    v[layout.V_IMU] = 1.0 / vehicle.unsprung_mass_kg
+    v[layout.V_IMP] = 1.0 / actuator.platen_mass_kg
     return v

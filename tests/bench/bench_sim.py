@@ -3,9 +3,10 @@
 Times one 200 s, 1 kHz hydro-pneumatic run (Table 1 strut, class D at 15 km/h, servo actuator)
 and a batch of 200 different configurations (Table 3 ranges), each as a ratio against
 ``scipy.integrate.solve_ivp`` (RK45, rtol 1e-6, atol 1e-9) on the same single run, measured
-in the same process. The solve_ivp right-hand side is the same compiled model (``kernel.derivs``)
-with the setpoint interpolated linearly, so the ratio measures the integration scheme and loop,
-not the model code. Also prints how far the fixed-step RMS values are from solve_ivp's.
+in the same process. The solve_ivp right-hand side is the same compiled model
+(``quarter_car.derivs``) with the setpoint interpolated linearly, so the ratio measures the
+integration scheme and loop, not the model code. Also prints how far the fixed-step RMS values
+are from solve_ivp's.
 
 Usage: python tests/bench/bench_sim.py [--configs 200] [--duration-s 200]
 """
@@ -20,7 +21,7 @@ from scipy.integrate import solve_ivp
 
 from vbench_core.playback import played
 from vbench_core.road import generate, make_spec
-from vbench_physics import kernel
+from vbench_physics.kernel import layout, quarter_car
 from vbench_physics.model import simulate, simulate_batch
 from vbench_physics.suspension import SuspensionConfig, load_suspension
 from vbench_physics.vehicle import load_actuator, load_vehicle, pack
@@ -64,9 +65,9 @@ def main() -> None:
 
     def rhs(ti: float, y: np.ndarray) -> tuple[float, ...]:
         r, rd = np.interp(ti, t, w), np.interp(ti, t, wd)
-        return kernel.derivs(kind, p, v, *y, r, rd)
+        return quarter_car.derivs(kind, p, v, *y, r, rd)
 
-    y0 = np.zeros(kernel.N_STATE)
+    y0 = np.zeros(layout.N_STATE)
     y0[6:] = z
     t0 = time.perf_counter()
     sol = solve_ivp(rhs, (0.0, t[-1]), y0, method="RK45", t_eval=t, rtol=1e-6, atol=1e-9)
@@ -74,7 +75,7 @@ def main() -> None:
     xs, vs, xu, vu = sol.y[0], sol.y[1], sol.y[2], sol.y[3]
     fsus = np.array(
         [
-            kernel.suspension(kind, p, *row)
+            quarter_car.suspension(kind, p, *row)
             for row in np.column_stack([xs, vs, xu, vu, sol.y[6], sol.y[7]])[win[0] : win[1]]
         ]
     )[:, 0]

@@ -11,7 +11,8 @@ from scipy.linalg import eigh_tridiagonal
 
 from vbench_core.playback import played
 from vbench_core.road import generate, make_spec
-from vbench_physics import hydropneumatic, kernel, limits
+from vbench_physics import hydropneumatic, limits
+from vbench_physics.kernel import hp_strut
 from vbench_physics.model import simulate
 from vbench_physics.suspension import SuspensionConfig, load_suspension
 from vbench_physics.vehicle import load_actuator, load_vehicle
@@ -41,9 +42,9 @@ def test_load_levelled_statics_by_hand() -> None:
         c = _variant("hp_original", piston_rod_diameter_m=d1)
         _, p, _ = c.bind(veh)
         h = 1e-6
-        kn = (kernel.hp_force(p, h, 0.0, 0.0) - kernel.hp_force(p, -h, 0.0, 0.0)) / (2 * h)
+        kn = (hp_strut.hp_force(p, h, 0.0, 0.0) - hp_strut.hp_force(p, -h, 0.0, 0.0)) / (2 * h)
         assert kn == pytest.approx(k, rel=1e-5)
-        assert kernel.hp_force(p, 0.0, 0.0, 0.0) == pytest.approx(2400 * G, rel=1e-12)
+        assert hp_strut.hp_force(p, 0.0, 0.0, 0.0) == pytest.approx(2400 * G, rel=1e-12)
 
 
 def test_static_operating_point_statics_by_hand() -> None:
@@ -63,10 +64,10 @@ def test_static_operating_point_statics_by_hand() -> None:
     assert k_strut == pytest.approx(6221, rel=1e-3)
     _, p, _ = cfg.bind(veh)
     h = 1e-6
-    k_wheel = (kernel.hp_force(p, h, 0.0, 0.0) - kernel.hp_force(p, -h, 0.0, 0.0)) / (2 * h)
+    k_wheel = (hp_strut.hp_force(p, h, 0.0, 0.0) - hp_strut.hp_force(p, -h, 0.0, 0.0)) / (2 * h)
     assert k_wheel == pytest.approx(ratio**2 * k_strut, rel=1e-5)
     assert k_wheel == pytest.approx(26_296, rel=1e-3)
-    assert kernel.hp_force(p, 0.0, 0.0, 0.0) == pytest.approx(2400 * G, rel=1e-12)
+    assert hp_strut.hp_force(p, 0.0, 0.0, 0.0) == pytest.approx(2400 * G, rel=1e-12)
     thick = _variant("hp_original", statics="static_operating_point", piston_rod_diameter_m=0.045)
     assert hydropneumatic.stiffness_eq3(thick.values, veh, 0.0) == pytest.approx(
         k_strut * (45 / 35) ** 4, rel=1e-12

@@ -16,7 +16,8 @@ from scipy.optimize import brentq
 
 from vbench_core.playback import played
 from vbench_core.road import generate, make_spec
-from vbench_physics import hydropneumatic, kernel
+from vbench_physics import hydropneumatic
+from vbench_physics.kernel import air_chambers, hp_strut, layout
 from vbench_physics.model import simulate
 from vbench_physics.suspension import SuspensionConfig, load_suspension
 from vbench_physics.vehicle import load_actuator, load_vehicle
@@ -37,7 +38,7 @@ def test_laminar_flow_is_hagen_poiseuille_plus_the_entry_and_exit_loss(p: np.nda
     = 1.024e-7 / 2.5447e-10 = 402.40 Pa; minor 1.5 x 435 x 0.020014 = 13.06 Pa; 415.47 Pa."""
     q = 1e-6
     assert 128 * MU * L * q / (math.pi * D**4) == pytest.approx(402.40, rel=1e-4)
-    assert kernel.slender_dp(p, q) == pytest.approx(415.47, rel=1e-4)
+    assert hp_strut.slender_dp(p, q) == pytest.approx(415.47, rel=1e-4)
 
 
 def test_turbulent_flow_uses_blasius_friction(p: np.ndarray) -> None:
@@ -45,7 +46,7 @@ def test_turbulent_flow_uses_blasius_friction(p: np.ndarray) -> None:
     (0.037627 x 6.667 + 1.5) x 435 x 5871.8 = 1.7508 x 2.5542e6 = 4.4721 MPa. The laminar
     friction term alone would give 0.6988 MPa (Re = 5000 is far outside its range)."""
     q = 5.4165e-4
-    assert kernel.slender_dp(p, q) == pytest.approx(4.4721e6, rel=1e-4)
+    assert hp_strut.slender_dp(p, q) == pytest.approx(4.4721e6, rel=1e-4)
     assert 128 * MU * L * q / (math.pi * D**4) == pytest.approx(0.21797e6, rel=1e-3)
 
 
@@ -53,7 +54,7 @@ def test_transitional_flow_interpolates_the_friction_factor(p: np.ndarray) -> No
     """Re = 3000 (Q = 3.2499e-4 m^3/s, v = 45.977 m/s): f = 0.027826 + 700 x 7.0348e-6
     = 0.032750; (0.032750 x 6.667 + 1.5) x 435 x 2113.9 = 1.7183 x 9.1955e5 = 1.5801 MPa."""
     q = 3000 * math.pi * D * MU / (4 * RHO)
-    assert kernel.slender_dp(p, q) == pytest.approx(1.5801e6, rel=1e-4)
+    assert hp_strut.slender_dp(p, q) == pytest.approx(1.5801e6, rel=1e-4)
 
 
 def test_no_law_falls_below_the_jets_dynamic_pressure(p: np.ndarray) -> None:
@@ -61,14 +62,14 @@ def test_no_law_falls_below_the_jets_dynamic_pressure(p: np.ndarray) -> None:
     is continuous through the regime bounds and increasing in the flow."""
     az = math.pi * 0.003**2 / 4
     qs = np.geomspace(1e-9, 2e-3, 4001)
-    dp6 = np.array([kernel.slender_dp(p, q) for q in qs])
+    dp6 = np.array([hp_strut.slender_dp(p, q) for q in qs])
     assert np.all(dp6 >= 0.5 * RHO * (qs / A) ** 2)
     assert np.all(np.diff(dp6) > 0)
     for re in (2300.0, 4000.0):
         q = re * math.pi * D * MU / (4 * RHO)
-        lo, hi = kernel.slender_dp(p, q * (1 - 1e-9)), kernel.slender_dp(p, q * (1 + 1e-9))
+        lo, hi = hp_strut.slender_dp(p, q * (1 - 1e-9)), hp_strut.slender_dp(p, q * (1 + 1e-9))
         assert hi == pytest.approx(lo, rel=1e-6)
-    dp4 = np.array([kernel.hp_orifice_dp(p, -q)[0] for q in qs])  # extension: orifice 4 alone
+    dp4 = np.array([hp_strut.hp_orifice_dp(p, -q)[0] for q in qs])  # extension: orifice 4 alone
     assert np.all(-dp4 >= 0.5 * RHO * (qs / az) ** 2)
     assert -dp4[-1] == pytest.approx(RHO / 2 * (qs[-1] / (CQ * az)) ** 2, rel=1e-12)
 
@@ -92,7 +93,7 @@ def test_compression_splits_the_flow_between_orifices_4_and_6(p: np.ndarray) -> 
         return (f * L / D + K) * RHO * v * v / 2
 
     q6 = brentq(lambda x: dp6(x) - RHO / 2 * ((q - x) / (CQ * az)) ** 2, 0.0, q, xtol=1e-16)
-    dp, q6_kernel = kernel.hp_orifice_dp(p, q)
+    dp, q6_kernel = hp_strut.hp_orifice_dp(p, q)
     assert q6_kernel == pytest.approx(q6, rel=1e-9)
     assert dp == pytest.approx(dp6(q6), rel=1e-9)
     # hole 6 carries 47.5 % of the flow (q6 = 1.4817e-4 m^3/s, v = 20.96 m/s, Re 1368)
@@ -109,7 +110,7 @@ def test_strut_force_at_hand_computed_points(p: np.ndarray) -> None:
     static = 2400 * G
     a2 = math.pi * 0.063**2 / 4
     a1 = a2 - math.pi * 0.035**2 / 4
-    f_ext = kernel.hp_force(p, 0.0, -0.1, 0.0) - static
+    f_ext = hp_strut.hp_force(p, 0.0, -0.1, 0.0) - static
     q7 = a1 * 0.1
     dp7 = 128 * MU * L * q7 / (math.pi * D**4) + K * RHO / 2 * (q7 / A) ** 2
     assert RHO * (q7 / A) * D / MU == pytest.approx(1989, rel=1e-3)
@@ -120,7 +121,7 @@ def test_strut_force_at_hand_computed_points(p: np.ndarray) -> None:
     assert f_ext == pytest.approx(-5.416e3, rel=1e-3)
     # compression is softer (check valve 5 opens orifice 6) but of the same order: rebound /
     # compression about 2:1, as in a usual damper (the pure laminar reading gave about 10:1)
-    f_comp = kernel.hp_force(p, 0.0, 0.1, 0.0) - static
+    f_comp = hp_strut.hp_force(p, 0.0, 0.1, 0.0) - static
     assert 1.5 < -f_ext / f_comp < 3.0
 
 
@@ -139,13 +140,13 @@ def test_reynolds_number_at_the_demo_roads_rms_strut_speed() -> None:
     _, p, _ = cfg.bind(veh)
     a2 = math.pi * 0.063**2 / 4
     a1 = a2 - math.pi * 0.035**2 / 4
-    _, q6 = kernel.hp_orifice_dp(p, a2 * v_rms)
+    _, q6 = hp_strut.hp_orifice_dp(p, a2 * v_rms)
     re6 = RHO * (q6 / A) * D / MU
     re7 = RHO * (a1 * v_rms / A) * D / MU
     print(f"RMS strut speed {v_rms:.3f} m/s: Re orifice 6 {re6:.0f}, orifice 7 {re7:.0f}")
     assert 0.05 < v_rms < 0.5
     assert 1000 < max(re6, re7) < 4000
-    re_max = float(r.aux[:, kernel.AUX_REG].max())
+    re_max = float(r.aux[:, layout.AUX_REG].max())
     print(f"largest Reynolds number on the run {re_max:.0f}")
     assert 4000 < re_max < hydropneumatic.RE_VALID_MAX
 
@@ -161,24 +162,24 @@ def test_air_orifice_is_compressible_and_chokes() -> None:
     r, k = 0.9, 1.4
     y2 = k / (k - 1) * (r ** (2 / k) - r ** ((k + 1) / k)) / (1 - r)
     assert y2 == pytest.approx(0.8929, rel=1e-3)
-    rho_s = p[kernel.A_RHOS]
+    rho_s = p[layout.A_RHOS]
 
     def flow(m2_scale: float) -> tuple[float, float]:
-        return kernel.air_orifice_flow(p, 0.0, z[0], z[1] * m2_scale)
+        return air_chambers.air_orifice_flow(p, 0.0, z[0], z[1] * m2_scale)
 
     # auxiliary chamber density scaled so that p2 / p1 = r (polytropic: rho ~ p^(1/n))
     mdot, ratio = flow(r ** (1 / 1.4))
     assert ratio == pytest.approx(r, rel=1e-12)
-    ps = p[kernel.A_PS]
+    ps = p[layout.A_PS]
     dp = ps * (1 - r)
-    incompressible = p[kernel.A_KO] * math.sqrt(2 * rho_s) * dp / (dp * dp + 50.0**2) ** 0.25
+    incompressible = p[layout.A_KO] * math.sqrt(2 * rho_s) * dp / (dp * dp + 50.0**2) ** 0.25
     assert mdot == pytest.approx(incompressible * math.sqrt(y2), rel=1e-9)
     choked = [flow(x ** (1 / 1.4))[0] for x in (0.5, 0.3, 0.1)]
     assert choked[0] == pytest.approx(choked[1], rel=1e-6)
     assert choked[1] == pytest.approx(choked[2], rel=1e-6)
     small = flow((1 - 1e-4) ** (1 / 1.4))[0]
     dps = ps * 1e-4
-    inc = p[kernel.A_KO] * math.sqrt(2 * rho_s) * dps / (dps * dps + 50.0**2) ** 0.25
+    inc = p[layout.A_KO] * math.sqrt(2 * rho_s) * dps / (dps * dps + 50.0**2) ** 0.25
     assert small == pytest.approx(inc, rel=1e-3)
 
 
@@ -199,10 +200,10 @@ def test_two_orifice_variant_has_no_orifice_6(p: np.ndarray) -> None:
     """Fig. 9's traditional circuit (no check valve 5, no orifice 6): compression drop is
     orifice 4's alone."""
     p2 = p.copy()
-    p2[kernel.H_O6] = 0.0
+    p2[layout.H_O6] = 0.0
     q = 2e-4
-    assert kernel.hp_orifice_dp(p2, q)[0] == pytest.approx(p[kernel.H_K4] * q * q, rel=1e-12)
-    assert kernel.hp_orifice_dp(p, q)[0] < kernel.hp_orifice_dp(p2, q)[0]
+    assert hp_strut.hp_orifice_dp(p2, q)[0] == pytest.approx(p[layout.H_K4] * q * q, rel=1e-12)
+    assert hp_strut.hp_orifice_dp(p, q)[0] < hp_strut.hp_orifice_dp(p2, q)[0]
 
 
 def test_minor_loss_coefficient_is_a_key() -> None:
@@ -212,4 +213,4 @@ def test_minor_loss_coefficient_is_a_key() -> None:
     q = 1e-6
     v = q / A
     lam = 128 * MU * L * q / (math.pi * D**4)
-    assert kernel.slender_dp(p2, q) == pytest.approx(lam + 2.0 * RHO * v * v / 2, rel=1e-12)
+    assert hp_strut.slender_dp(p2, q) == pytest.approx(lam + 2.0 * RHO * v * v / 2, rel=1e-12)

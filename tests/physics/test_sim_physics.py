@@ -9,7 +9,8 @@ import pytest
 
 from vbench_core.playback import played
 from vbench_core.road import generate, make_spec
-from vbench_physics import hydropneumatic, kernel
+from vbench_physics import hydropneumatic
+from vbench_physics.kernel import hp_strut, layout, quarter_car, runs
 from vbench_physics.model import simulate, simulate_batch
 from vbench_physics.suspension import load_suspension, shipped
 from vbench_physics.vehicle import load_actuator, load_vehicle
@@ -45,11 +46,11 @@ def test_eq3_gas_spring_at_hand_computed_points() -> None:
     assert hydropneumatic.stiffness_eq3(cfg.values, veh, x) == pytest.approx(k50, rel=1e-9)
     _, p, _ = cfg.bind(veh)
     h = 1e-6
-    kn = (kernel.hp_force(p, x + h, 0.0, 0.0) - kernel.hp_force(p, x - h, 0.0, 0.0)) / (2 * h)
+    kn = (hp_strut.hp_force(p, x + h, 0.0, 0.0) - hp_strut.hp_force(p, x - h, 0.0, 0.0)) / (2 * h)
     # the orifices add nothing at zero velocity; the gas term is Eq. 3
     assert kn == pytest.approx(k50, rel=1e-5)
     # the static force carries the load exactly
-    assert kernel.hp_force(p, 0.0, 0.0, 0.0) == pytest.approx(2400 * G, rel=1e-12)
+    assert hp_strut.hp_force(p, 0.0, 0.0, 0.0) == pytest.approx(2400 * G, rel=1e-12)
 
 
 def test_air_spring_stiffness_bounds() -> None:
@@ -62,13 +63,13 @@ def test_air_spring_stiffness_bounds() -> None:
     h = 1e-6
 
     def force(c: float, m1: float, m2: float) -> float:
-        return kernel.suspension(kernel.AIR_SPRING, p, 0.0, 0.0, c, 0.0, m1, m2)[0][0]
+        return quarter_car.suspension(layout.AIR_SPRING, p, 0.0, 0.0, c, 0.0, m1, m2)[0][0]
 
     k_closed = (force(h, z[0], z[1]) - force(-h, z[0], z[1])) / (2 * h)
     assert k_closed == pytest.approx(1.4 * pabs * ae**2 / 19.1e-3, rel=1e-5)
     assert force(0.0, z[0], z[1]) == pytest.approx(0.0, abs=1e-6)
     # slow: the gas has time to spread over both chambers at one density (total mass kept)
-    vm, va, rho_s = 19.1e-3, 19.1e-3, p[kernel.A_RHOS]
+    vm, va, rho_s = 19.1e-3, 19.1e-3, p[layout.A_RHOS]
 
     def slow(c: float) -> float:
         rho = rho_s * (vm + va) / (vm + va - ae * c)
@@ -170,5 +171,5 @@ def test_every_kernel_entry_point_compiles_once_whatever_the_callers_arrays() ->
             simulate(veh, cfg, w, w, 1000.0, act)
             simulate_batch(veh, [cfg.bind(veh)], w, w, 1000.0, act, (0, 200))
             Bench(veh, cfg, 1000.0, act, load_sensors()).step(0.0, 0.0)
-    for fn in (kernel.run_trace, kernel.run_metrics, kernel.step_once):
+    for fn in (runs.run_trace, runs.run_metrics, runs.step_once):
         assert len(fn.signatures) == 1, (fn.__name__, fn.signatures)
