@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 import yaml
 
-from tests.cli.test_cli_options import band_variance, csv
+from tests.cli.option_checks import band_variance, csv
 from tests.conftest import BIN, REPO, Processes, vbench_exe, vbench_inprocess
 from tests.nodes.test_hardware_ros import stand_in
 from vbench_bag.reader import load
