@@ -32,7 +32,6 @@ BIN = Path(sys.executable).parent
 REPO_PARAMS = Path(__file__).resolve().parents[2] / "ros_ws" / "params"
 FASTDDS_XML = Path(__file__).with_name("config") / "fastdds.xml"
 """Participant defaults for every run's processes (0.25 s discovery announcements)."""
-EXIT = {"completed": 0, "stopped": 3, "tripped": 4, "incomplete": 5, "recovered": 5}
 
 
 @dataclass

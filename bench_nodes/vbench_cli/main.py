@@ -10,10 +10,10 @@ import os
 import sys
 from typing import NoReturn
 
+from vbench_cli import bench, compare, drive, optimise, replay, road, run, simulate, view
+from vbench_core import run_metadata
 from vbench_core.errors import VbenchError
-
-EXIT_BAD_INPUT = 2
-EXIT_BROKEN_PIPE = 141  # as a shell reports a process ended by SIGPIPE (128 + 13)
+from vbench_core.exitcodes import EXIT_BAD_INPUT, EXIT_BROKEN_PIPE, EXIT_INTERRUPTED
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -26,13 +26,13 @@ class OneLineParser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The full parser with every subcommand."""
-    from vbench_cli import bench, compare, drive, optimise, replay, road, run, simulate, view
-
     parser = OneLineParser(
         prog="vbench", description="vbench: quarter-car suspension test bench on ROS 2 Jazzy"
     )
     # the version every bag records as `software` in its run metadata
-    parser.add_argument("--version", action="version", version=f"vbench {run.git_describe()}")
+    parser.add_argument(
+        "--version", action="version", version=f"vbench {run_metadata.git_describe()}"
+    )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
     road.register(sub)
     simulate.register(sub)
@@ -66,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("vbench: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

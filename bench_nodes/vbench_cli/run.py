@@ -5,18 +5,30 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import subprocess
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
+from analysis import rerun_view
+from analysis.bag_indicators import bag_metrics
+from bench_nodes.runner import RunSpec, execute, progress_line
+from vbench_bag.recover import recover
 from vbench_cli.road import add_road_args, refuse_road_with_drive, spec_from_args
-from vbench_core import contract, envelope, iso8608
+from vbench_core import contract, envelope, iso8608, run_metadata
+from vbench_core.campaign import campaign_runs, load_campaign
+from vbench_core.drive import load_drive, require_drive
 from vbench_core.errors import ConfigError, VbenchError
-from vbench_core.yamlconfig import read_yaml, validate
-
-EXIT_BAD_INPUT = 2
+from vbench_core.exitcodes import outcome_exit
+from vbench_core.playback import played, ramp_samples
+from vbench_core.road import generate, make_spec
+from vbench_core.safety import load_limits
+from vbench_core.samplegrid import describe
+from vbench_physics import limits
+from vbench_physics.model import simulate
+from vbench_physics.sensors import load_sensors
+from vbench_physics.suspension import load_suspension
+from vbench_physics.vehicle import load_actuator, load_vehicle
 
 
 def register(sub: Any) -> None:
@@ -123,32 +135,10 @@ def _run_args(p: argparse.ArgumentParser) -> None:
     )
 
 
-def git_describe() -> str:
-    """The software version: ``git describe --always --dirty`` of this checkout."""
-    try:
-        out = subprocess.run(
-            ["git", "describe", "--always", "--dirty", "--tags"],
-            capture_output=True,
-            text=True,
-            timeout=10,
-            cwd=Path(__file__).resolve().parents[3],
-        )
-        return out.stdout.strip() or "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-
-
-def prepare(args: argparse.Namespace, suspension: str, bag: Path, spec: Any) -> Any:
-    """Validate everything and build the RunSpec (raises before any process starts)."""
-    from bench_nodes.runner import RunSpec
-    from vbench_core.envelope import load_envelope, require
-    from vbench_core.playback import ramp_samples
-    from vbench_core.road import generate
-    from vbench_core.safety import load_limits
-    from vbench_physics.sensors import load_sensors
-    from vbench_physics.suspension import load_suspension
-    from vbench_physics.vehicle import load_actuator, load_vehicle
-
+def prepare(args: argparse.Namespace, suspension: str, bag: Path, spec: Any) -> RunSpec:
+    """Validate everything and build the RunSpec (raises before any process starts); a drive
+    file (``spec`` None) is pre-flighted here and named, with its SHA-256, in the run metadata;
+    the road node reads it (and checks the SHA) itself."""
     if bag.exists():
         raise VbenchError(f"bag '{bag}' exists; refusing to overwrite it")
     flow_window = contract.SAFETY_GATE_SAMPLES if args.flow_window is None else args.flow_window
@@ -168,47 +158,33 @@ def prepare(args: argparse.Namespace, suspension: str, bag: Path, spec: Any) -> 
     susp = load_suspension(suspension)
     susp.bind(veh)
     load_limits(args.safety)
-    env = load_envelope(args.envelope)
+    env = envelope.load_envelope(args.envelope)
+    ramps = (args.ramp_in_s, args.ramp_out_s)
     if spec is None:  # a drive file (vbench_core.drive) stands for the road
-        return _prepare_drive(args, suspension, bag, env, veh, act, sen, susp, flow_window)
-    prof = generate(spec, args.fs, args.seed)
-    require(prof, env, args.ramp_in_s, args.ramp_out_s)
+        prof = load_drive(args.drive, args.fs)
+        require_drive(prof, env, *ramps, load_limits(args.safety))
+        path = str(Path(args.drive).resolve())
+        source = run_metadata.drive_source(prof, path, args.seed)
+        road_params = run_metadata.drive_params(prof, path, args.seed, args.fs, *ramps)
+    else:
+        prof = generate(spec, args.fs, args.seed)
+        envelope.require(prof, env, *ramps)
+        source = run_metadata.road_source(spec, args.seed)
+        road_params = run_metadata.road_params(spec, args.seed, args.fs, *ramps)
+    run_info = run_metadata.run_info(
+        (susp, veh, act, sen),
+        prof,
+        source,
+        predicted_limits(prof, args, veh, act, susp),
+        envelope_file=args.envelope,
+        fs_hz=args.fs,
+        ramp_s=ramps,
+        hardware=args.hardware,
+        realtime=args.realtime,
+        lead_s=args.lead_s,
+    )
     m_in = ramp_samples(args.ramp_in_s, args.fs)
     m_out = ramp_samples(args.ramp_out_s, args.fs)
-    run_info = _run_info(
-        args,
-        susp,
-        veh,
-        act,
-        sen,
-        prof,
-        {
-            "road": spec.label(),
-            "road_class": spec.road_class or "",
-            "gd_n0_m3": repr(spec.gd_n0_m3),
-            "speed_kmh": repr(spec.speed_mps * 3.6),
-            "duration_s": repr(spec.duration_s),
-            "seed": str(args.seed),
-            "method": spec.method,
-            "highpass_hz": repr(spec.highpass_hz or 0.0),
-            "band_cpm": f"{spec.n_lo!r}-{spec.n_hi!r}",
-        },
-    )
-    road_params = {
-        "road_class": spec.road_class or "",
-        "gd_n0_m3": spec.gd_n0_m3 if not spec.road_class else 0.0,
-        "waviness": spec.waviness,
-        "speed_kmh": spec.speed_mps * 3.6,
-        "duration_s": spec.duration_s,
-        "seed": args.seed,
-        "method": spec.method,
-        "fs_hz": args.fs,
-        "highpass_hz": spec.highpass_hz or 0.0,
-        "band_lo_cpm": spec.n_lo,  # the road node rebuilds this very road from them
-        "band_hi_cpm": spec.n_hi,
-        "ramp_in_s": args.ramp_in_s,
-        "ramp_out_s": args.ramp_out_s,
-    }
     return RunSpec(
         bag=bag,
         suspension=suspension,
@@ -228,62 +204,9 @@ def prepare(args: argparse.Namespace, suspension: str, bag: Path, spec: Any) -> 
     )
 
 
-def _run_info(
-    args: argparse.Namespace,
-    susp: Any,
-    veh: Any,
-    act: Any,
-    sen: Any,
-    profile: Any,
-    source: dict[str, str],
-) -> dict[str, str]:
-    """The run metadata (a string map) of a run of ``profile`` (a road or a drive, described by
-    ``source``): configs as played, samples, tyre, software, mode, the predicted pressures and
-    limits of the suspension, the ROS domain."""
-    from vbench_core.playback import ramp_samples
-
-    lim = predicted_limits(profile, args, veh, act, susp)
-    info = {
-        "suspension": susp.name,
-        "suspension_type": susp.type,
-        "suspension_yaml": susp.source_text,
-        "vehicle_yaml": veh.source_text,
-        "actuator_yaml": act.source_text,
-        "sensors_yaml": sen.source_text,
-        "envelope_yaml": Path(args.envelope).read_text()
-        if args.envelope
-        else envelope.DEFAULT_ENVELOPE.read_text(),
-        **source,
-        "fs_hz": str(args.fs),
-        "ramp_in_samples": str(ramp_samples(args.ramp_in_s, args.fs)),
-        "ramp_out_samples": str(ramp_samples(args.ramp_out_s, args.fs)),
-        "run_samples": str(profile.n_samples),
-        "tyre_stiffness_n_per_m": repr(veh.tyre_stiffness_n_per_m),
-        "tyre_damping_n_s_per_m": repr(veh.tyre_damping_n_s_per_m),
-        "software": git_describe(),
-        "start_time": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-        "start_ns": str(time.time_ns()),
-        "mode": "hardware"
-        if args.hardware
-        else ("sim realtime" if args.realtime else "sim accelerated lockstep"),
-        **{k: json.dumps(v) for k, v in lim.items()},
-        "limits_source": "model prediction (the bench measures no chamber pressure)"
-        if args.hardware
-        else "the simulated bench's kernel on the played setpoints (the run's own physics)",
-        **network_info(),
-    }
-    if args.hardware:
-        info["setpoint_lead_s"] = repr(args.lead_s)
-    return info
-
-
 def predicted_limits(prof: Any, args: argparse.Namespace, veh: Any, act: Any, susp: Any) -> dict:
     """The suspension's pressures and limits (``vbench simulate --json``'s keys) over the
     setpoints this run will play, from the simulated bench's own kernel."""
-    from vbench_core.playback import played
-    from vbench_physics import limits
-    from vbench_physics.model import simulate
-
     w, wd, _ = played(prof, args.ramp_in_s, args.ramp_out_s)
     r = simulate(veh, susp, w, wd, args.fs, act)
     rep = limits.from_trace(susp, veh, r.aux).as_dict()
@@ -291,71 +214,6 @@ def predicted_limits(prof: Any, args: argparse.Namespace, veh: Any, act: Any, su
 
 
 LIMIT_KEYS = ("static_pressure_pa", "max_pressure_pa", "min_pressure_pa", "limits_violated")
-
-
-def _prepare_drive(
-    args: argparse.Namespace,
-    suspension: str,
-    bag: Path,
-    env: Any,
-    veh: Any,
-    act: Any,
-    sen: Any,
-    susp: Any,
-    flow_window: int,
-) -> Any:
-    """The RunSpec of a drive-file run: the file is pre-flighted here and named, with its
-    SHA-256, in the run metadata; the road node reads it (and checks the SHA) itself."""
-    from bench_nodes.runner import RunSpec
-    from vbench_core.drive import load_drive, require_drive
-    from vbench_core.playback import ramp_samples
-    from vbench_core.safety import load_limits
-
-    drive = load_drive(args.drive, args.fs)
-    require_drive(drive, env, args.ramp_in_s, args.ramp_out_s, load_limits(args.safety))
-    m_in = ramp_samples(args.ramp_in_s, args.fs)
-    m_out = ramp_samples(args.ramp_out_s, args.fs)
-    path = str(Path(args.drive).resolve())
-    run_info = _run_info(
-        args,
-        susp,
-        veh,
-        act,
-        sen,
-        drive,
-        {
-            "road": drive.label(),
-            "drive_file": path,
-            "drive_sha256": drive.sha256,
-            "drive_file_fs_hz": repr(drive.file_fs_hz),
-            "seed": str(args.seed),
-        },
-    )
-    road_params = {
-        "drive_file": path,
-        "drive_sha256": drive.sha256,
-        "seed": args.seed,
-        "fs_hz": args.fs,
-        "ramp_in_s": args.ramp_in_s,
-        "ramp_out_s": args.ramp_out_s,
-    }
-    return RunSpec(
-        bag=bag,
-        suspension=suspension,
-        road_params=road_params,
-        run_info=run_info,
-        hardware=args.hardware,
-        realtime=args.realtime,
-        flow_window=flow_window,
-        lead_s=args.lead_s,
-        safety_file=str(args.safety or ""),
-        vehicle_file=str(args.vehicle or ""),
-        actuator_file=str(args.actuator_config or ""),
-        sensors_file=str(args.sensors or ""),
-        envelope_file=str(args.envelope or ""),
-        total_samples=m_in + drive.n_samples + m_out,
-        rerun=_rerun_params(args, susp.name, veh, sen),
-    )
 
 
 def configure_network(args: argparse.Namespace) -> str:
@@ -390,20 +248,11 @@ def configure_network(args: argparse.Namespace) -> str:
         raise ConfigError("--hardware needs an explicit ROS domain: --domain-id N or ROS_DOMAIN_ID")
     if not hardware:
         os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "SUBNET" if args.network else "LOCALHOST"
-    info = network_info()
+    info = run_metadata.network_info()
     line = f"ROS domain {info['ros_domain_id']}, discovery {info['ros_discovery_range']}"
     if args.network and not hardware:
         line += " (--network: this run can reach, and be reached by, the lab network)"
     return line
-
-
-def network_info() -> dict[str, str]:
-    """The ROS domain and discovery range this process's participants use."""
-    return {
-        "ros_domain_id": os.environ.get("ROS_DOMAIN_ID") or "0",
-        # Jazzy's default when the variable is unset is SUBNET (REP 2009)
-        "ros_discovery_range": os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE") or "SUBNET",
-    }
 
 
 def _rerun_params(args: argparse.Namespace, name: str, veh: Any, sen: Any) -> dict | None:
@@ -421,23 +270,13 @@ def _rerun_params(args: argparse.Namespace, name: str, veh: Any, sen: Any) -> di
             raise VbenchError(f"'{args.rerun_save}' exists; refusing to overwrite it")
         return {**params, "save": str(args.rerun_save.resolve())}
     if args.rerun == "rerun+http://127.0.0.1:9876/proxy":
-        from analysis.rerun_view import spawn_viewer, viewer_executable
-
         # a ViewerError (no display) is one line, exit 2
-        spawn_viewer(viewer_executable(), bind=args.rerun_bind)
+        rerun_view.spawn_viewer(rerun_view.viewer_executable(), bind=args.rerun_bind)
     return {**params, "url": args.rerun}
-
-
-def _bag_name(suspension: str, spec: Any, seed: int) -> str:
-    stamp = time.strftime("%Y%m%d-%H%M%S")
-    road = spec.road_class or "custom"
-    return f"{Path(suspension).stem}_{road}_{spec.speed_mps * 3.6:g}kmh_s{seed}_{stamp}"
 
 
 def run_one(args: argparse.Namespace, run_spec: Any, quiet: bool = False) -> dict[str, Any]:
     """Execute a prepared run and add the indicators read back from its bag."""
-    from bench_nodes.runner import execute, progress_line
-
     tty = sys.stderr.isatty()
     last = [0.0]
 
@@ -461,20 +300,6 @@ def run_one(args: argparse.Namespace, run_spec: Any, quiet: bool = False) -> dic
     return summary
 
 
-def bag_metrics(bag: Path) -> dict[str, Any]:
-    """The run summary's indicators read back from the run's bag, with ``findings``: its
-    messages left off the run's sample grid (``vbench_core.samplegrid``); or, for a bag that
-    gives none, ``metrics_error`` (one line)."""
-    from analysis.recorded import from_bag
-    from vbench_bag.reader import load
-
-    try:
-        rec = from_bag(load(bag))
-    except (VbenchError, ValueError) as exc:  # ValueError: a run shorter than the settle time
-        return {"metrics_error": str(exc)}
-    return {**rec.metrics.as_dict(), "findings": rec.findings}
-
-
 def print_summary(s: dict[str, Any]) -> None:
     """The one-screen summary of a run."""
     print(f"bag        {s['bag']}")
@@ -490,8 +315,6 @@ def print_summary(s: dict[str, Any]) -> None:
     for p in s.get("problems", []):
         print(f"  problem: {p}")
     if s.get("findings"):
-        from vbench_core.samplegrid import describe
-
         print(f"warning: not used in the metrics: {describe(s['findings'])}")
     if "metrics_error" in s:
         print(f"no metrics: {s['metrics_error']}")
@@ -507,16 +330,10 @@ def print_summary(s: dict[str, Any]) -> None:
 
 def cmd_run(args: argparse.Namespace) -> int:
     """``vbench run``."""
-    from bench_nodes.runner import EXIT
-
     refuse_road_with_drive(args)
     spec = None if args.drive else spec_from_args(args)
     net = configure_network(args)  # before any ROS participant exists
-    default = (
-        f"{Path(args.suspension).stem}_{args.drive.stem}_{time.strftime('%Y%m%d-%H%M%S')}"
-        if spec is None
-        else _bag_name(args.suspension, spec, args.seed)
-    )
+    default = run_metadata.default_bag_name(args.suspension, spec, args.seed, args.drive)
     bag = args.out / (args.name or default)
     plan = prepare(args, args.suspension, bag, spec)
     args.out.mkdir(parents=True, exist_ok=True)  # once everything is valid: a refusal leaves none
@@ -528,131 +345,51 @@ def cmd_run(args: argparse.Namespace) -> int:
         print()
     else:
         print_summary(summary)
-    return EXIT.get(summary["outcome"], 5)
-
-
-CAMPAIGN_SCHEMA = {
-    "name": (),
-    "road_class": tuple(iso8608.CLASSES),
-    "speed_kmh": (0.1, 200.0),
-    "duration_s": (0.1, 1e5),
-    "highpass_hz": (0.0, 100.0),
-    "method": ("spectral", "filtered"),
-    "seed": (0.0, 2**31),
-    "repeats": (1.0, 1000.0),
-    "settle_s": (0.0, 3600.0),
-    "suspensions": (),
-}
-
-
-def load_campaign(path: Path) -> dict[str, Any]:
-    """Load and validate a campaign YAML.
-
-    A campaign plays either a generated road (``road_class``, ``speed_kmh``, ``duration_s``, ...)
-    or a drive file (``drive``: a path, relative to the campaign file unless absolute).
-    """
-    data, _ = read_yaml(path, "campaign")
-    if not isinstance(data, dict):
-        raise ConfigError(f"campaign file '{path}': expected a mapping")
-    susp = data.get("suspensions")
-    name = data.get("name")
-    if not isinstance(susp, list) or not susp or not all(isinstance(s, str) for s in susp):
-        raise ConfigError(f"campaign file '{path}': key 'suspensions' must be a list of names")
-    if not isinstance(name, str) or not name or "/" in name:
-        raise ConfigError(f"campaign file '{path}': key 'name' must be a plain name")
-    drive = data.get("drive")
-    rest = {k: v for k, v in data.items() if k not in ("suspensions", "name", "drive")}
-    if drive is not None:
-        if not isinstance(drive, str) or not drive:
-            raise ConfigError(f"campaign file '{path}': key 'drive' must be a file path")
-        road = sorted(set(rest) & set(ROAD_KEYS))
-        if road:
-            raise ConfigError(
-                f"campaign file '{path}': key '{road[0]}' does not apply to a drive file"
-            )
-        schema = {k: v for k, v in CAMPAIGN_SCHEMA.items() if k in ("seed", "repeats", "settle_s")}
-        vals = validate(
-            rest,
-            schema,
-            str(path),
-            "campaign",
-            optional={"repeats": 1.0, "settle_s": 2.0, "seed": 1.0},
-        )
-        drive_path = Path(drive) if Path(drive).is_absolute() else path.parent / drive
-        return {"name": name, "suspensions": susp, "drive": str(drive_path), **vals}
-    schema = {k: v for k, v in CAMPAIGN_SCHEMA.items() if k not in ("suspensions", "name")}
-    vals = validate(
-        rest,
-        schema,
-        str(path),
-        "campaign",
-        optional={
-            "highpass_hz": 0.0,
-            "method": "spectral",
-            "repeats": 1.0,
-            "settle_s": 2.0,
-            "seed": 1.0,
-        },
-    )
-    return {"name": name, "suspensions": susp, **vals}
-
-
-ROAD_KEYS = ("road_class", "speed_kmh", "duration_s", "highpass_hz", "method")
+    return outcome_exit(summary["outcome"])
 
 
 def cmd_campaign(args: argparse.Namespace) -> int:
     """``vbench campaign``: suspensions x repeats, each repeat on its own seed, shared by all
     the suspensions of that repeat (common random numbers)."""
-    from bench_nodes.runner import EXIT
-    from vbench_core.road import make_spec
-
     camp = load_campaign(args.campaign)
     net = configure_network(args)
     folder = args.out / camp["name"]
     if folder.exists():
         raise VbenchError(f"campaign folder '{folder}' exists; refusing to overwrite it")
     plans = []
-    for r in range(int(camp["repeats"])):
-        seed = int(camp["seed"]) + r
-        for s in camp["suspensions"]:
-            name = f"{Path(s).stem}_r{r + 1}" if camp["repeats"] > 1 else Path(s).stem
-            if "drive" in camp:  # the drive file stands for the road
-                ns = argparse.Namespace(
-                    **vars(args),
-                    drive=Path(camp["drive"]),
-                    seed=seed,
-                    fs=1000,
-                    envelope=None,
-                    ramp_in_s=2.0,
-                    ramp_out_s=2.0,
-                )
-                plans.append((ns, prepare(ns, s, folder / name, None)))
-                continue
-            ns = argparse.Namespace(
-                **vars(args),
-                road_class=camp["road_class"],
-                gd_n0=None,
-                waviness=2.0,
-                speed_kmh=camp["speed_kmh"],
-                duration_s=camp["duration_s"],
-                seed=seed,
-                method=camp["method"],
-                highpass_hz=camp["highpass_hz"] or None,
-                band_lo=iso8608.BAND_CPM[0],
-                band_hi=iso8608.BAND_CPM[1],
-                fs=1000,
-                envelope=None,
-                ramp_in_s=2.0,
-                ramp_out_s=2.0,
-            )
-            spec = make_spec(
-                road_class=ns.road_class,
-                speed_kmh=ns.speed_kmh,
-                duration_s=ns.duration_s,
-                method=ns.method,
-                highpass_hz=ns.highpass_hz,
-            )
-            plans.append((ns, prepare(ns, s, folder / name, spec)))
+    for run in campaign_runs(camp):
+        common = {
+            "seed": run.seed,
+            "fs": 1000,
+            "envelope": None,
+            "ramp_in_s": 2.0,
+            "ramp_out_s": 2.0,
+        }
+        if "drive" in camp:  # the drive file stands for the road
+            ns = argparse.Namespace(**vars(args), drive=Path(camp["drive"]), **common)
+            plans.append((ns, prepare(ns, run.suspension, folder / run.name, None)))
+            continue
+        ns = argparse.Namespace(
+            **vars(args),
+            road_class=camp["road_class"],
+            gd_n0=None,
+            waviness=2.0,
+            speed_kmh=camp["speed_kmh"],
+            duration_s=camp["duration_s"],
+            method=camp["method"],
+            highpass_hz=camp["highpass_hz"] or None,
+            band_lo=iso8608.BAND_CPM[0],
+            band_hi=iso8608.BAND_CPM[1],
+            **common,
+        )
+        spec = make_spec(
+            road_class=ns.road_class,
+            speed_kmh=ns.speed_kmh,
+            duration_s=ns.duration_s,
+            method=ns.method,
+            highpass_hz=ns.highpass_hz,
+        )
+        plans.append((ns, prepare(ns, run.suspension, folder / run.name, spec)))
     folder.mkdir(parents=True)
     if not args.json:
         print(net, file=sys.stderr)
@@ -668,7 +405,7 @@ def cmd_campaign(args: argparse.Namespace) -> int:
             )
         s = run_one(ns, plan)
         results.append(s)
-        worst = max(worst, EXIT.get(s["outcome"], 5))
+        worst = max(worst, outcome_exit(s["outcome"]))
         if not args.json:
             print_summary(s)
     (folder / "campaign.json").write_text(
@@ -691,8 +428,6 @@ def cmd_campaign(args: argparse.Namespace) -> int:
 def cmd_recover(args: argparse.Namespace) -> int:
     """``vbench bag recover``: exit 0 when the bag is intact or was repaired (the verdict says
     what was lost), 2 when it cannot be recovered."""
-    from vbench_bag.recover import recover
-
     res = recover(args.bag)
     if args.json:
         json.dump(res, sys.stdout, indent=2)

@@ -15,13 +15,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from analysis.bag_indicators import bag_metrics
 from analysis.compare import summarise
 from analysis.recorded import from_bag
 from tests.conftest import REPO, vbench_exe
 from vbench_bag.cdr import IMU_DOUBLES, IMU_LINEAR_ACCEL, ImuCodec, JointStateCodec
 from vbench_bag.reader import load
 from vbench_bag.writer import BagWriter
-from vbench_cli.run import bag_metrics, print_summary
+from vbench_cli.run import print_summary
 from vbench_core import contract
 from vbench_core.samplegrid import SampleClock, describe, find_origin, offset_ns, place
 

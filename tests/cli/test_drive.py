@@ -345,7 +345,8 @@ def test_played_drive_is_the_file_between_the_ramps() -> None:
 def test_campaign_may_name_a_drive_file_and_its_runs_carry_it(tmp_path: Path) -> None:
     import argparse
 
-    from vbench_cli.run import load_campaign, prepare
+    from vbench_cli.run import prepare
+    from vbench_core.campaign import load_campaign
 
     w, wd = multisine(0.5, 10.0, 10.0, FS, 0.005, seed=1)
     write_drive(tmp_path / "noise.csv", w, wd, FS)

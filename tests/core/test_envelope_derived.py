@@ -170,7 +170,7 @@ def test_stall_load_is_optional_and_checked(tmp_path: Path) -> None:
 
 def test_shipped_table9_campaign_passes_preflight_and_40kmh_does_not() -> None:
     """The demo's road plays; the same road at the paper's speed is refused on velocity."""
-    from vbench_cli.run import load_campaign
+    from vbench_core.campaign import load_campaign
 
     repo = Path(__file__).resolve().parents[2]
     c = load_campaign(repo / "ros_ws/campaigns/paper_table9.yaml")

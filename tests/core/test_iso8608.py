@@ -65,13 +65,12 @@ def test_no_other_module_writes_the_standard_again() -> None:
 def test_every_user_takes_the_standard_from_the_one_module() -> None:
     from analysis import compare, road_plot, spectra
     from vbench_cli import road as cli_road
-    from vbench_cli import run as cli_run
     from vbench_cli.main import build_parser
-    from vbench_core import envelope, road
+    from vbench_core import campaign, envelope, road
 
     assert road.GD_N0_M3 is iso8608.GD_N0_M3 and road.BAND_CPM is iso8608.BAND_CPM
     assert envelope.GD_N0_M3 is iso8608.GD_N0_M3 and envelope.CLASSES is iso8608.CLASSES
-    assert cli_run.CAMPAIGN_SCHEMA["road_class"] == tuple(iso8608.CLASSES)
+    assert campaign.CAMPAIGN_SCHEMA["road_class"] == tuple(iso8608.CLASSES)
     assert compare.iso8608 is iso8608 and road_plot.iso8608 is iso8608
     assert cli_road.iso8608 is iso8608
     assert spectra.psd is iso8608.psd and spectra.IsoFit is iso8608.IsoFit
