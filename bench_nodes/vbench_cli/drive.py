@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -19,9 +20,38 @@ from typing import Any
 
 import numpy as np
 
-from vbench_core.errors import ConfigError, VbenchError
+from analysis.drive_iteration import Iteration, Settings, rel_rms_error
+from analysis.frf import (
+    CHANNELS,
+    Record,
+    channel_from_sensors,
+    channel_name,
+    identify,
+    load_frf,
+    record_from_bag,
+    save_frf,
+)
+from analysis.spectra import psd
+from vbench_core import drive_signals as sig
+from vbench_core.drive import (
+    load_drive,
+    make_drive,
+    read_columns,
+    require_drive,
+    resample,
+    sample_rate,
+    write_drive,
+)
+from vbench_core.envelope import load_envelope
+from vbench_core.errors import ConfigError, PreflightError, VbenchError
+from vbench_core.exitcodes import EXIT_NOT_CONVERGED
+from vbench_core.playback import played, ramp_samples
+from vbench_core.safety import load_limits
+from vbench_physics.model import simulate
+from vbench_physics.sensors import load_sensors
+from vbench_physics.suspension import load_suspension
+from vbench_physics.vehicle import load_actuator, load_vehicle
 
-EXIT_NOT_CONVERGED = 1
 PSD_BAND_HZ = (0.5, 15.0)
 """Band of the target/response PSD comparison (Hz)."""
 PSD_SEG_S = 8.0
@@ -107,10 +137,6 @@ def _new_file(path: Path) -> None:
 
 def cmd_make(args: argparse.Namespace) -> int:
     """``vbench drive make sweep|noise``: the file, refused if it fails pre-flight."""
-    from vbench_core import drive_signals as sig
-    from vbench_core.drive import make_drive, require_drive, write_drive
-    from vbench_core.envelope import load_envelope
-
     _new_file(args.out)
     env = load_envelope(args.envelope)
     if args.make_kind == "sweep":
@@ -145,9 +171,6 @@ def cmd_make(args: argparse.Namespace) -> int:
 
 def _csv_record(path: Path, channel: str) -> Any:
     """A ``vbench simulate --out`` CSV (or any CSV with t_s, w_m and the channel's column)."""
-    from analysis.frf import CHANNELS, Record, channel_name
-    from vbench_core.drive import read_columns, sample_rate
-
     cols = read_columns(path, "run")
     col = CHANNELS[channel_name(channel)][0]
     for c in ("t_s", "w_m", col):
@@ -161,8 +184,6 @@ def _csv_record(path: Path, channel: str) -> Any:
 
 def load_records(paths: list[Path], channel: str) -> list[Any]:
     """Records of bags (their run segments) or of simulate CSVs."""
-    from analysis.frf import record_from_bag
-
     return [
         _csv_record(p, channel) if p.suffix == ".csv" else record_from_bag(p, channel)[0]
         for p in paths
@@ -171,8 +192,6 @@ def load_records(paths: list[Path], channel: str) -> list[Any]:
 
 def cmd_identify(args: argparse.Namespace) -> int:
     """``vbench drive identify``."""
-    from analysis.frf import channel_name, identify, save_frf
-
     _new_file(args.out)
     frf = identify(load_records(args.runs, args.response), channel_name(args.response), args.seg_s)
     save_frf(frf, args.out)
@@ -204,9 +223,6 @@ def read_target(path: Path, fs_hz: int) -> tuple[str, np.ndarray]:
     Returns:
         ``(channel, samples)``.
     """
-    from analysis.frf import channel_name
-    from vbench_core.drive import read_columns, resample, sample_rate
-
     cols = read_columns(path, "target")
     others = [c for c in cols if c != "t_s"]
     if "t_s" not in cols or len(others) != 1:
@@ -225,10 +241,6 @@ class OfflineBench:
     """The simulator as the bench (``--offline``): a drive's played response, from sensors."""
 
     def __init__(self, args: argparse.Namespace) -> None:
-        from vbench_physics.sensors import load_sensors
-        from vbench_physics.suspension import load_suspension
-        from vbench_physics.vehicle import load_actuator, load_vehicle
-
         self.veh = load_vehicle()
         self.act = load_actuator()
         self.sen = load_sensors()
@@ -238,10 +250,6 @@ class OfflineBench:
 
     def play(self, drive: Any, channel: str) -> np.ndarray:
         """The channel over the run segment (the drive's samples)."""
-        from analysis.frf import channel_from_sensors
-        from vbench_core.playback import played, ramp_samples
-        from vbench_physics.model import simulate
-
         a = self.args
         w, wd, _ = played(drive, a.ramp_in_s, a.ramp_out_s)
         r = simulate(self.veh, self.susp, w, wd, a.fs, self.act, self.sen, a.seed)
@@ -261,8 +269,6 @@ class OfflineBench:
 
 def _ros_play(args: argparse.Namespace, drive_file: Path, k: int, channel: str) -> tuple[Any, str]:
     """One real ``vbench run --drive``; returns (response over the run segment, bag)."""
-    from analysis.frf import record_from_bag
-
     bags = args.out / "bags"
     cmd = [
         str(Path(sys.executable).with_name("vbench")),
@@ -303,17 +309,9 @@ def _ros_play(args: argparse.Namespace, drive_file: Path, k: int, channel: str) 
     return record_from_bag(bag, channel, whole=False)[0].response, str(bag)
 
 
-def cmd_iterate(args: argparse.Namespace) -> int:
-    """``vbench drive iterate``: play, compare, correct; see analysis.drive_iteration."""
-    import shutil
-
-    from analysis.drive_iteration import Iteration, Settings
-    from analysis.frf import load_frf
-    from vbench_core.drive import load_drive, require_drive, write_drive
-    from vbench_core.envelope import load_envelope
-    from vbench_core.errors import PreflightError
-    from vbench_core.safety import load_limits
-
+def _setup(args: argparse.Namespace) -> tuple[str, np.ndarray, Iteration, Any, Any, Any]:
+    """Check ``drive iterate``'s inputs; returns (channel, target, iteration, envelope,
+    safety limits, the offline bench or None)."""
     if args.offline and args.hardware:
         raise ConfigError("--offline and --hardware exclude each other")
     if args.seed < 0:
@@ -334,10 +332,13 @@ def cmd_iterate(args: argparse.Namespace) -> int:
     env = load_envelope(args.envelope)
     limits = load_limits(args.safety)
     bench = OfflineBench(args) if args.offline else None
-    if args.out.exists():
-        raise VbenchError(f"'{args.out}' exists; refusing to overwrite it")
-    args.out.mkdir(parents=True)
-    it.first_drive()
+    return channel, target, it, env, limits, bench
+
+
+def _play_all(
+    args: argparse.Namespace, it: Iteration, channel: str, env: Any, limits: Any, bench: Any
+) -> tuple[list[dict[str, Any]], list[np.ndarray]]:
+    """Play, compare and correct until the iteration stops; returns (rows, responses)."""
     rows: list[dict[str, Any]] = []
     responses: list[np.ndarray] = []
     k = 0
@@ -367,6 +368,17 @@ def cmd_iterate(args: argparse.Namespace) -> int:
         if not more:
             break
         k += 1
+    return rows, responses
+
+
+def cmd_iterate(args: argparse.Namespace) -> int:
+    """``vbench drive iterate``: play, compare, correct; see analysis.drive_iteration."""
+    channel, target, it, env, limits, bench = _setup(args)
+    if args.out.exists():
+        raise VbenchError(f"'{args.out}' exists; refusing to overwrite it")
+    args.out.mkdir(parents=True)
+    it.first_drive()
+    rows, responses = _play_all(args, it, channel, env, limits, bench)
     if not it.errors:
         raise VbenchError(it.stop_reason)
     best = it.best
@@ -393,10 +405,6 @@ def _report(
     rows: list[dict[str, Any]],
 ) -> dict[str, Any]:
     """Write errors.csv, report.md and the overlay figures; return the JSON summary."""
-    from analysis.drive_iteration import rel_rms_error
-    from analysis.frf import CHANNELS
-    from analysis.spectra import psd
-
     fs = args.fs
     f, p_t = psd(target, fs, PSD_SEG_S)
     _, p_y = psd(best_y, fs, PSD_SEG_S)
@@ -458,12 +466,11 @@ def _figures(
     p_y: np.ndarray,
     channel: str,
 ) -> Path:
+    # matplotlib is heavy: imported only when the figures are drawn
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from analysis.frf import CHANNELS
 
     unit = CHANNELS[channel][1]
     t = np.arange(target.size) / fs
