@@ -52,11 +52,11 @@ from vbench_bag import cdr
 from vbench_core import contract, sampletime
 from vbench_core.envelope import EnvelopeGuard, load_envelope
 from vbench_core.errors import VbenchError
+from vbench_core.exitcodes import EXIT_BAD_INPUT, EXIT_COMPLETED, EXIT_STOPPED, EXIT_TRIPPED
 from vbench_core.playback import Player, Sample, settle
 from vbench_core.road_params import ANSWER_TOPICS, RoadNodeParams, prepare
 from vbench_ros import rostypes
 
-EXIT_COMPLETED, EXIT_BAD_INPUT, EXIT_STOPPED, EXIT_TRIPPED = 0, 2, 3, 4
 ANSWER_TIMEOUT_S = 5.0
 
 

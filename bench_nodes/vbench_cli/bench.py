@@ -11,8 +11,17 @@ import time
 from pathlib import Path
 from typing import Any
 
+from bench_nodes import bench_check
+from bench_nodes.runner import execute
+from vbench_bag.reader import load
+from vbench_cli.run import configure_network, prepare, run_parser
 from vbench_core import contract
+from vbench_core.conformance import Check, check_motion, report
 from vbench_core.errors import ConfigError
+from vbench_core.exitcodes import EXIT_CHECK_FAILED
+from vbench_core.motion import raised_cosine_motion
+from vbench_core.playback import ramp_samples
+from vbench_core.road import make_spec
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -74,14 +83,9 @@ def cmd_check(args: argparse.Namespace) -> int:
         if not 0 <= args.domain_id <= 232:
             raise ConfigError(f"--domain-id must be in 0..232, got {args.domain_id}")
         os.environ["ROS_DOMAIN_ID"] = str(args.domain_id)
-    from bench_nodes.bench_check import check
-    from vbench_core.conformance import report
-
     if args.move:
-        from vbench_core.motion import raised_cosine_motion
-
         raised_cosine_motion(args.amplitude_mm * 1e-3, args.period_s, args.move_s, 1000)
-    checks = check(args.duration_s, args.discovery_s, args.lead_s)
+    checks = bench_check.check(args.duration_s, args.discovery_s, args.lead_s)
     if args.move and all(c.ok for c in checks):  # never move a driver that fails the contract
         checks += _move(args)
     rep = report(checks)
@@ -93,20 +97,12 @@ def cmd_check(args: argparse.Namespace) -> int:
         for c in checks:
             print(c.line())
         print("bench check: " + ("every check passed" if rep["ok"] else "FAILED"))
-    return 0 if rep["ok"] else 1
+    return 0 if rep["ok"] else EXIT_CHECK_FAILED
 
 
 def _move(args: argparse.Namespace) -> list[Any]:
     """Play the test motion as a hardware run (recorder, supervisor, road node with play
     stamps) and check the recorded setpoints against the feedback."""
-    from bench_nodes.runner import execute
-    from vbench_bag.reader import load
-    from vbench_cli.run import configure_network, prepare, run_parser
-    from vbench_core.conformance import Check, check_motion
-    from vbench_core.motion import raised_cosine_motion
-    from vbench_core.playback import ramp_samples
-    from vbench_core.road import make_spec
-
     amp = args.amplitude_mm * 1e-3
     out = args.out or Path(tempfile.mkdtemp(prefix="vbench-bench-check-"))
     out.mkdir(parents=True, exist_ok=True)

@@ -7,7 +7,11 @@ import json
 import sys
 from pathlib import Path
 
+from analysis.compare import compare, summarise, table
+from analysis.report import write_report
 from vbench_bag.folders import expand
+from vbench_core.errors import VbenchError
+from vbench_core.samplegrid import describe
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -23,16 +27,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 def cmd_compare(args: argparse.Namespace) -> int:
     """Load every bag (any bad one: one line, exit 2), compare, print, report. A bag with
     messages left off its sample grid (foreign stamps, NaN) gives one warning line on stderr."""
-    from analysis.compare import compare, summarise, table
-    from vbench_core.samplegrid import describe
-
     runs = []
     for b in expand(args.bags):
         try:
             runs.append(summarise(b))
         except ValueError as exc:  # a run too short for the analysis window or spectra
-            from vbench_core.errors import VbenchError
-
             raise VbenchError(f"'{b}': {exc}") from None
         if runs[-1].findings:
             print(f"warning: '{b}': not used: {describe(runs[-1].findings)}", file=sys.stderr)
@@ -41,8 +40,6 @@ def cmd_compare(args: argparse.Namespace) -> int:
         if r.recovered:
             print(r.recovered, file=sys.stderr)
     if args.report:
-        from analysis.report import write_report
-
         md = write_report(c, args.report)
         print(f"report: {md}", file=sys.stderr)
     if args.json:

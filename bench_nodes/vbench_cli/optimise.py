@@ -24,6 +24,11 @@ from typing import Any
 
 import numpy as np
 
+from analysis.design import dask_eval, design_files, nsga2, rounding
+from analysis.design import suspension_opt as so
+from analysis.design.compromise import TYRE_TOLERANCE, compromise, kmeans, normalise
+from analysis.design.problem_spec import VARIABLES, ProblemSpec, check_spec, load_problem_spec
+from analysis.design.result import OptimisationError, Result
 from vbench_core.errors import ConfigError, VbenchError
 
 OUTPUTS = ("front.csv", "front.png", "clusters.csv", "chosen.yaml")
@@ -165,8 +170,6 @@ def _number_list(text: str, flag: str) -> tuple[float, ...]:
 def problem_spec(args: argparse.Namespace) -> Any:
     """The problem of ``--config`` (or the default), with ``--roads``, ``--speeds-kmh`` and
     ``--sprung-mass-kg`` applied."""
-    from analysis.design.problem_spec import ProblemSpec, check_spec, load_problem_spec
-
     spec = load_problem_spec(args.config) if args.config else ProblemSpec()
     road = spec.road
     if args.roads is not None:
@@ -186,8 +189,6 @@ def _evaluator(args: argparse.Namespace) -> Iterator[Any]:
     if args.workers is None and args.scheduler is None:
         yield None
         return
-    from analysis.design import dask_eval
-
     if args.workers is not None:
         cluster = dask_eval.local_cluster(args.workers)
     else:
@@ -205,10 +206,6 @@ def _same(a: Path, b: Path) -> bool:
 
 def cmd_suspension(args: argparse.Namespace) -> int:
     """Optimise, cluster, choose, round, write; one progress line per generation."""
-    from analysis.design import nsga2
-    from analysis.design import suspension_opt as so
-    from analysis.design.result import OptimisationError, Result
-
     _check_args(args)
     spec = problem_spec(args)
     t0 = time.perf_counter()
@@ -302,11 +299,6 @@ def _fmt_f(f: np.ndarray) -> str:
 
 def finish(problem: Any, res: Any, out: Path, k: int, seed: int, priority: str = "balanced") -> str:
     """Cluster the final front, choose, round, write the four outputs; returns a summary."""
-    from analysis.design import design_files, rounding
-    from analysis.design import suspension_opt as so
-    from analysis.design.compromise import TYRE_TOLERANCE, compromise, kmeans, normalise
-    from analysis.design.problem_spec import VARIABLES
-
     feas = np.all(res.G <= 0.0, axis=1)
     if not feas.any():
         raise VbenchError("no feasible design in the final population; nothing to choose")

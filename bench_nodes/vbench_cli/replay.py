@@ -3,13 +3,18 @@
 from __future__ import annotations
 
 import argparse
+import os
+import sys
+from pathlib import Path
+
+from bench_nodes import replay as node
+from bench_nodes.runner import FASTDDS_XML
+from vbench_core.errors import ConfigError
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``vbench replay``: runs the replay node (bench_nodes.replay) in this process, with
-    these flags as its ROS parameters (rclpy is imported only when the command runs)."""
-    from pathlib import Path
-
+    these flags as its ROS parameters."""
     p = sub.add_parser("replay", help="republish a bag's messages with their recorded timing")
     p.add_argument("bag", type=Path, help="bag folder or .mcap")
     p.add_argument("--rate", type=float, default=1.0, help="speed factor (default 1)")
@@ -50,20 +55,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def cmd_replay(args: argparse.Namespace) -> int:
     """Check the flags, then run the replay node until the bag ends (or Ctrl-C)."""
-    from vbench_core.errors import ConfigError
-
     if not args.rate > 0.0:
         raise ConfigError(f"--rate must be > 0, got {args.rate:g}")
     if args.duration_s is not None and not args.duration_s > 0.0:
         raise ConfigError(f"--duration-s must be > 0, got {args.duration_s:g}")
     if not args.start_s >= 0.0 or args.wait_subscribers < 0:
         raise ConfigError("--start-s and --wait-subscribers must be >= 0")
-    import os
-    import sys
-
-    from bench_nodes import replay as node
-    from bench_nodes.runner import FASTDDS_XML
-
     # localhost-only discovery unless asked: a replay on a laptop never reaches the lab; and
     # the runs' fast discovery profile, so the --to-actuator check sees a bench in time
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "SUBNET" if args.network else "LOCALHOST"

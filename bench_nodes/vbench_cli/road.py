@@ -10,8 +10,11 @@ from typing import Any
 
 import numpy as np
 
-from vbench_core import iso8608
+from analysis.road_plot import plot_road_psd
+from vbench_core import envelope, iso8608
 from vbench_core.errors import ConfigError, VbenchError
+from vbench_core.exitcodes import EXIT_PREFLIGHT_FAILED
+from vbench_core.playback import played
 from vbench_core.road import (
     METHODS,
     RoadProfile,
@@ -22,8 +25,6 @@ from vbench_core.road import (
     make_spec,
     without_highpass,
 )
-
-EXIT_PREFLIGHT_FAILED = 1
 
 
 def add_road_args(p: argparse.ArgumentParser, *, fs: bool = True, required: bool = True) -> None:
@@ -121,11 +122,9 @@ def _short_record(spec: RoadSpec) -> list[str]:
 
 def road_report(args: argparse.Namespace) -> tuple[dict[str, Any], RoadProfile, RoadProfile]:
     """Compute everything ``road check`` reports; returns (report, iso profile, played one)."""
-    from vbench_core.envelope import check, load_envelope, suggest
-
     spec = spec_from_args(args)
     _check_seed(args.seed)
-    env = load_envelope(args.envelope)
+    env = envelope.load_envelope(args.envelope)
     iso_prof = generate(without_highpass(spec), args.fs, args.seed)
     prof = iso_prof if spec.highpass_hz is None else generate(spec, args.fs, args.seed)
     u = spec.speed_mps
@@ -136,9 +135,11 @@ def road_report(args: argparse.Namespace) -> tuple[dict[str, Any], RoadProfile, 
         fit_error = ""
     except ValueError as exc:  # a record too short for the fit: say so, report the rest
         fit, fit_error = None, str(exc)
-    pre = check(prof, env, args.ramp_in_s, args.ramp_out_s)
+    pre = envelope.check(prof, env, args.ramp_in_s, args.ramp_out_s)
     fixes = (
-        [] if pre.ok else suggest(spec, args.fs, args.seed, env, args.ramp_in_s, args.ramp_out_s)
+        []
+        if pre.ok
+        else envelope.suggest(spec, args.fs, args.seed, env, args.ramp_in_s, args.ramp_out_s)
     )
     report: dict[str, Any] = {
         "road": spec.label(),
@@ -180,8 +181,6 @@ def cmd_check(args: argparse.Namespace) -> int:
     """``vbench road check``."""
     report, iso_prof, _ = road_report(args)
     if args.plot is not None:
-        from analysis.road_plot import plot_road_psd
-
         plot_road_psd(iso_prof, args.plot)
         report["plot"] = str(args.plot)
     if args.json:
@@ -222,9 +221,6 @@ def _format_check(r: dict[str, Any]) -> str:
 
 def cmd_generate(args: argparse.Namespace) -> int:
     """``vbench road generate``: the drive file, refused if it fails pre-flight."""
-    from vbench_core.envelope import load_envelope, require
-    from vbench_core.playback import played
-
     spec = spec_from_args(args)
     _check_seed(args.seed)
     out: Path = args.out
@@ -232,9 +228,9 @@ def cmd_generate(args: argparse.Namespace) -> int:
         raise VbenchError(f"'{out}' exists; refusing to overwrite it (use --force)")
     if not out.parent.is_dir():
         raise ConfigError(f"directory '{out.parent}' does not exist")
-    env = load_envelope(args.envelope)
+    env = envelope.load_envelope(args.envelope)
     prof = generate(spec, args.fs, args.seed)
-    require(prof, env, args.ramp_in_s, args.ramp_out_s)
+    envelope.require(prof, env, args.ramp_in_s, args.ramp_out_s)
     if args.with_ramps:
         w, wd, _ = played(prof, args.ramp_in_s, args.ramp_out_s)
     else:

@@ -11,7 +11,17 @@ from typing import Any
 import numpy as np
 
 from vbench_cli.road import add_road_args, refuse_road_with_drive, spec_from_args
+from vbench_core import envelope
+from vbench_core.drive import check_drive, load_drive, require_drive
 from vbench_core.errors import ConfigError, VbenchError
+from vbench_core.indicators import analysis_window, from_sensors, from_states, spring_tyre_load
+from vbench_core.playback import played, ramp_samples
+from vbench_core.road import generate
+from vbench_physics import limits
+from vbench_physics.model import simulate
+from vbench_physics.sensors import load_sensors
+from vbench_physics.suspension import load_suspension
+from vbench_physics.vehicle import load_actuator, load_vehicle
 
 
 def register(sub: Any) -> None:
@@ -32,16 +42,6 @@ def register(sub: Any) -> None:
 
 def run_simulation(args: argparse.Namespace) -> dict[str, Any]:
     """Everything ``vbench simulate`` reports (and writes, with --out)."""
-    from vbench_core.envelope import check, load_envelope, require
-    from vbench_core.indicators import analysis_window, from_sensors, from_states, spring_tyre_load
-    from vbench_core.playback import played, ramp_samples
-    from vbench_core.road import generate
-    from vbench_physics import limits
-    from vbench_physics.model import simulate
-    from vbench_physics.sensors import load_sensors
-    from vbench_physics.suspension import load_suspension
-    from vbench_physics.vehicle import load_actuator, load_vehicle
-
     refuse_road_with_drive(args)
     spec = None if args.drive else spec_from_args(args)
     if args.seed < 0:
@@ -53,15 +53,13 @@ def run_simulation(args: argparse.Namespace) -> dict[str, Any]:
     sen = load_sensors(args.sensors)
     susp = load_suspension(args.suspension)
     susp.bind(veh)  # validates the physics (rod vs bore, precharge vs load) before the road
-    env = load_envelope(args.envelope)
+    env = envelope.load_envelope(args.envelope)
     if args.drive:
-        from vbench_core.drive import check_drive, load_drive, require_drive
-
         prof = load_drive(args.drive, args.fs)
         req, chk = require_drive, check_drive
     else:
         prof = generate(spec, args.fs, args.seed)
-        req, chk = require, check
+        req, chk = envelope.require, envelope.check
     pre = (
         req(prof, env, args.ramp_in_s, args.ramp_out_s)
         if act.mode == "servo"

@@ -9,8 +9,7 @@ from collections.abc import Callable
 from typing import Any
 
 from vbench_core.errors import VbenchError
-
-EXIT_BAD_INPUT = 2
+from vbench_core.exitcodes import EXIT_BAD_INPUT
 
 
 def run_node(
