@@ -17,7 +17,6 @@ from vbench_bag.errors import BagReadError
 from vbench_core import contract
 from vbench_core.indicators import SETTLE_S, RunMetrics, Window, analysis_window, from_sensors
 from vbench_core.samplegrid import (
-    NS,
     Findings,
     Placement,
     SampleClock,
@@ -25,6 +24,7 @@ from vbench_core.samplegrid import (
     find_origin,
     place,
 )
+from vbench_core.sampletime import NS
 
 
 @dataclass(frozen=True)
