@@ -21,6 +21,7 @@ import json
 import os
 import signal
 import time
+from typing import Any
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
@@ -32,6 +33,26 @@ from std_msgs.msg import Bool
 from vbench_core import contract
 
 SETPOINT = contract.ACTUATOR_SETPOINT.name
+
+
+def _rogue(node: Any, ex: Any, qos: QoSProfile, seconds: float, zero: bool) -> int:
+    """Publish neutral setpoints at 100 Hz as node ``rogue_commander`` for ``seconds`` (with
+    unset stamps when ``zero``); returns when it started (wall clock, ns)."""
+    pub = node.create_publisher(JointState, SETPOINT, qos)
+    act_ns = time.time_ns()
+    end = nxt = time.monotonic()
+    end += seconds
+    while time.monotonic() < end:
+        while time.monotonic() < nxt:  # 100 Hz: spin_once returns at the next setpoint
+            ex.spin_once(timeout_sec=max(0.0, nxt - time.monotonic()))
+        nxt += 0.01
+        m = JointState()
+        if not zero:
+            m.header.stamp.sec, m.header.stamp.nanosec = divmod(time.time_ns(), 10**9)
+        m.header.frame_id, m.name = "actuator", ["actuator"]
+        m.position, m.velocity = [0.0], [0.0]
+        pub.publish(m)
+    return act_ns
 
 
 def main() -> None:
@@ -86,20 +107,7 @@ def main() -> None:
         estop.publish(Bool(data=True))
         time.sleep(1.0)
     elif kind == "rogue":
-        pub = node.create_publisher(JointState, SETPOINT, qos)
-        act_ns = time.time_ns()
-        end = nxt = time.monotonic()
-        end += float(a.action[1])
-        while time.monotonic() < end:
-            while time.monotonic() < nxt:  # 100 Hz: spin_once returns at the next setpoint
-                ex.spin_once(timeout_sec=max(0.0, nxt - time.monotonic()))
-            nxt += 0.01
-            m = JointState()
-            if a.action[2:] != ["zero"]:
-                m.header.stamp.sec, m.header.stamp.nanosec = divmod(time.time_ns(), 10**9)
-            m.header.frame_id, m.name = "actuator", ["actuator"]
-            m.position, m.velocity = [0.0], [0.0]
-            pub.publish(m)
+        act_ns = _rogue(node, ex, qos, float(a.action[1]), zero=a.action[2:] == ["zero"])
     with open(a.out, "w") as fh:
         json.dump({"action_ns": act_ns, **road}, fh)
     node.destroy_node()

@@ -229,6 +229,14 @@ def _legacy_info(info: dict) -> dict:
     )
 
 
+def _legacy_metadata(name: str, meta: dict[str, str]) -> dict[str, str]:
+    """A metadata record as the legacy recorder wrote it: its ``rosbag2`` mapping too."""
+    if name == "rosbag2":  # the mapping itself, as rosbag2 writes it
+        old = yaml.safe_load(meta["serialized_metadata"])
+        meta["serialized_metadata"] = yaml.safe_dump(_legacy_info(old), sort_keys=False)
+    return meta
+
+
 def _legacy_status(src: Path, dst: Path) -> int:
     """Copy bag folder ``src`` to ``dst`` record for record and chunk for chunk (same times,
     bytes, chunk boundaries and metadata records), but with every status message on the one
@@ -271,11 +279,7 @@ def _legacy_status(src: Path, dst: Path) -> int:
             elif isinstance(rec, Channel):
                 channels[rec.id] = rec
             elif isinstance(rec, Metadata):
-                meta = dict(rec.metadata)
-                if rec.name == "rosbag2":  # the mapping itself, as rosbag2 writes it
-                    old = yaml.safe_load(meta["serialized_metadata"])
-                    meta["serialized_metadata"] = yaml.safe_dump(_legacy_info(old), sort_keys=False)
-                w.add_metadata(rec.name, meta)
+                w.add_metadata(rec.name, _legacy_metadata(rec.name, dict(rec.metadata)))
             elif isinstance(rec, Message):
                 ch = channels[rec.channel_id]
                 sc = schemas[ch.schema_id]

@@ -30,6 +30,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from vbench_bag.reader import load
+
 REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO))
 
@@ -101,6 +103,24 @@ def lead(duration_s: float, busy: bool) -> None:
         procs.end_all()
 
 
+def _action_ns(how: str, t: Path) -> int:
+    """When the scenario acted (ns): a limit run's first sample past its tight trip (the
+    bench's clock), else the actor's record (this host's wall clock)."""
+    if how != "limit":
+        return int(json.loads((t / "a.json").read_text())["action_ns"])
+    bag = load(t / how)
+    d_t = bag.stamps[contract.DISPLACEMENT.name]
+    d = bag.fields[contract.DISPLACEMENT.name]["position"][:, 0]
+    return int(d_t[np.nonzero(np.abs(d - 0.125) > 0.006)[0][0]])
+
+
+def _tripped_on_its_scenario(how: str, reason: str) -> bool:
+    """Whether a run tripped on what its scenario did (a limit run trips on anything)."""
+    if how == "limit" or how in reason:
+        return True
+    return (how == "estop" and "e-stop" in reason) or (how == "rogue" and "rogue" in reason)
+
+
 def latency(repeat: int) -> None:
     env = bench_env()
     rows: dict[str, list[float]] = {"limit": [], "estop": [], "rogue_taper": [], "rogue_trip": []}
@@ -129,14 +149,7 @@ def latency(repeat: int) -> None:
                     except AssertionError as exc:  # the run ended before the actor acted
                         print(f"{how}: no figure: {str(exc)[:160]}", flush=True)
                         continue
-                    if (
-                        how != "limit"
-                        and how not in s["outcome_reason"]
-                        and (
-                            (how == "estop" and "e-stop" not in s["outcome_reason"])
-                            or (how == "rogue" and "rogue" not in s["outcome_reason"])
-                        )
-                    ):
+                    if not _tripped_on_its_scenario(how, s["outcome_reason"]):
                         print(f"{how}: no figure: tripped first on {s['outcome_reason']}")
                         continue
                     bench = [kv for _, kv in statuses(t / how, "vbench_sim_bench")]
@@ -144,15 +157,7 @@ def latency(repeat: int) -> None:
                         (int(kv["taper_start_ns"]) for kv in bench if kv.get("taper_start_ns")),
                         None,
                     )
-                    if how == "limit":
-                        from vbench_bag.reader import load
-
-                        bag = load(t / how)
-                        d_t = bag.stamps[contract.DISPLACEMENT.name]
-                        d = bag.fields[contract.DISPLACEMENT.name]["position"][:, 0]
-                        t_off = int(d_t[np.nonzero(np.abs(d - 0.125) > 0.006)[0][0]])
-                    else:
-                        t_off = json.loads((t / "a.json").read_text())["action_ns"]
+                    t_off = _action_ns(how, t)
                     if how == "limit" and taper is not None:
                         rows["limit"].append((taper - t_off) * 1e-6)  # both the bench's clock
                     got = next(

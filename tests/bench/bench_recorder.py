@@ -27,6 +27,7 @@ import random
 import subprocess
 import sys
 import time
+from typing import Any
 
 DESIGNS = ("events", "single", "single+drain", "waitset")
 TOPIC = "/vbench_bench/imu"
@@ -69,6 +70,19 @@ def publish(rate: int, seconds: float) -> None:
     time.sleep(2.0)  # let the last messages arrive before the endpoint goes away
     node.destroy_node()
     rclpy.shutdown()
+
+
+def _take_all(sub: Any, ws: Any) -> int:
+    """Wait up to 10 ms on one subscription's wait set and take everything queued."""
+    n = 0
+    with sub.handle:
+        ws.clear_entities()
+        ws.add_subscription(sub.handle)
+        ws.wait(10_000_000)
+        if ws.is_ready("subscription", 0):
+            while sub.handle.take_message(sub.msg_type, True) is not None:
+                n += 1
+    return n
 
 
 def receive(design: str, rate: int, seconds: float) -> tuple[int, int, float]:
@@ -123,13 +137,7 @@ def receive(design: str, rate: int, seconds: float) -> tuple[int, int, float]:
         if ex is not None:
             ex.spin_once(timeout_sec=0.01)
             continue
-        with sub.handle:
-            ws.clear_entities()
-            ws.add_subscription(sub.handle)
-            ws.wait(10_000_000)
-            if ws.is_ready("subscription", 0):
-                while sub.handle.take_message(sub.msg_type, True) is not None:
-                    got[0] += 1
+        got[0] += _take_all(sub, ws)
     cpu = time.process_time() - cpu0
     sent = int((p.stdout.read() if p.stdout else "0").strip() or 0)
     node.destroy_node()
