@@ -16,21 +16,22 @@ import tempfile
 from pathlib import Path
 
 from analysis.recorded import from_bag
+from vbench_bag.folders import expand
 from vbench_bag.reader import load
 from vbench_core.errors import VbenchError
 from vbench_core.indicators import analysis_window, from_states, spring_tyre_load
+from vbench_core.playback import played
+from vbench_core.road import generate, make_spec
 from vbench_core.samplegrid import Findings, describe
+from vbench_physics.model import simulate
+from vbench_physics.sensors import load_sensors
+from vbench_physics.suspension import load_suspension
+from vbench_physics.vehicle import load_actuator, load_vehicle
 
 
 def truth(bag_path: Path) -> tuple[str, dict[str, float], dict[str, float], Findings]:
     """(suspension, bag indicators, simulated true indicators, the bag's messages left off its
     sample grid) for one bag."""
-    from vbench_core.playback import played
-    from vbench_core.road import generate, make_spec
-    from vbench_physics.model import simulate
-    from vbench_physics.sensors import load_sensors
-    from vbench_physics.suspension import load_suspension
-    from vbench_physics.vehicle import load_actuator, load_vehicle
 
     bag = load(bag_path)
     run = bag.run
@@ -61,7 +62,6 @@ def truth(bag_path: Path) -> tuple[str, dict[str, float], dict[str, float], Find
 
 def main(argv: list[str] | None = None) -> int:
     """Print the table; exit 2 on a bad bag."""
-    from vbench_bag.folders import expand
 
     args = [Path(a) for a in (sys.argv[1:] if argv is None else argv)]
     try:

@@ -25,9 +25,12 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis.recorded import from_bag
 from analysis.spectra import cross_spectra, h1_coherence
+from vbench_bag.reader import BagReadError, load
 from vbench_core.errors import ConfigError
 from vbench_core.indicators import tyre_load_from_rod
+from vbench_core.samplegrid import describe
 
 CHANNELS: dict[str, tuple[str, str]] = {
     "accel": ("a_s_mps2", "m/s^2"),
@@ -256,9 +259,6 @@ def record_from_bag(path: str | Path, channel: str, whole: bool = True) -> tuple
     Raises:
         BagReadError: for a bag that cannot be read, or samples missing.
     """
-    from analysis.recorded import from_bag
-    from vbench_bag.reader import BagReadError, load
-    from vbench_core.samplegrid import describe
 
     bag = load(path)
     rec = from_bag(bag, settle_s=0.0)

@@ -15,7 +15,9 @@ import numpy as np
 
 from vbench_bag.errors import BagReadError
 from vbench_core import contract
+from vbench_core.drive import MAX_SAMPLES
 from vbench_core.indicators import SETTLE_S, RunMetrics, Window, analysis_window, from_sensors
+from vbench_core.road import MAX_RAMP_S
 from vbench_core.samplegrid import (
     Findings,
     Placement,
@@ -62,8 +64,6 @@ def run_clock(bag: BagLike) -> SampleClock:
     Raises:
         BagReadError: the run record lacks a key or is out of range, or there is no setpoint.
     """
-    from vbench_core.drive import MAX_SAMPLES
-    from vbench_core.road import MAX_RAMP_S
 
     run = bag.run
     try:

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from analysis.compare import HEADLINE, METRICS, Comparison, RunSummary, table
+from vbench_core.errors import VbenchError
 
 
 def _first_runs(c: Comparison) -> list[RunSummary]:
@@ -26,9 +27,11 @@ def _first_runs(c: Comparison) -> list[RunSummary]:
 
 
 def _fig(rows: int, cols: int = 1, h: float = 2.4):
+    # matplotlib is heavy: imported only when a figure is drawn
     import matplotlib
 
     matplotlib.use("Agg")
+    # matplotlib is heavy: imported only when a figure is drawn
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(rows, cols, figsize=(10, h * rows), squeeze=False)
@@ -129,7 +132,6 @@ def bars(c: Comparison, out: Path) -> Path:
 
 def write_report(c: Comparison, out: Path) -> Path:
     """Write ``report.md`` and its figures into ``out`` (created; existing files refused)."""
-    from vbench_core.errors import VbenchError
 
     out.mkdir(parents=True, exist_ok=True)
     md = out / "report.md"

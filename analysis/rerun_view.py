@@ -71,10 +71,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from analysis import spectra
-from vbench_bag.reader import Bag
+from analysis.recorded import column, from_bag, require_window
+from vbench_bag.reader import Bag, load, recovery_note
 from vbench_core import contract
 from vbench_core.errors import VbenchError
-from vbench_core.indicators import RunMetrics, Window
+from vbench_core.indicators import RunMetrics, Window, tyre_load_from_rod
 from vbench_core.samplegrid import Findings, describe
 
 if TYPE_CHECKING:
@@ -226,8 +227,6 @@ def prepare(bag: Bag, name: str) -> RunView:
     Raises:
         BagReadError: the bag lacks run metadata or samples in its analysis window.
     """
-    from analysis.recorded import column, from_bag, require_window
-    from vbench_core.indicators import tyre_load_from_rod
 
     rec = from_bag(bag)
     fs, t0, win = rec.fs_hz, rec.clock.t0_ns, rec.window
@@ -334,6 +333,7 @@ def build_blueprint(names: Sequence[str]) -> rrb.Blueprint:
     View contents list ``/runs/<run>/<quantity>`` for every run: Rerun 0.41 queries support a
     ``/**`` suffix only, no ``*`` inside a path.
     """
+    # rerun is heavy and optional: imported only when something is logged
     import rerun.blueprint as rrb
 
     legend = rrb.PlotLegend(visible=True)
@@ -371,6 +371,7 @@ def build_blueprint(names: Sequence[str]) -> rrb.Blueprint:
 
 def log_runs(rec: rr.RecordingStream, runs: Sequence[RunView], decimate: int) -> None:
     """Log every run (columnar, every ``decimate``-th sample) and the comparison page."""
+    # rerun is heavy and optional: imported only when something is logged
     import rerun as rr
 
     if decimate < 1:
@@ -516,7 +517,6 @@ def view(
         BagReadError: a bag is missing, corrupt or lacks run metadata.
         ViewerError: no viewer can be started, or ``save`` cannot be written.
     """
-    from vbench_bag.reader import load, recovery_note
 
     loaded = [load(p) for p in bags]
     for b in loaded:
@@ -533,6 +533,7 @@ def view(
     else:
         spawn_viewer(viewer_executable())
 
+    # rerun is heavy and optional: imported only when something is logged
     import rerun as rr
 
     rec = rr.RecordingStream(APPLICATION_ID)

@@ -12,9 +12,11 @@ from vbench_core.road import RoadProfile, fit_segment_s
 
 def plot_road_psd(profile: RoadProfile, out: Path) -> Path:
     """Write a log-log PNG: Welch PSD, band averages and fit over the ISO class bands."""
+    # matplotlib is heavy: imported only when a figure is drawn
     import matplotlib
 
     matplotlib.use("Agg")
+    # matplotlib is heavy: imported only when a figure is drawn
     import matplotlib.pyplot as plt
 
     spec, fs, u = profile.spec, profile.fs_hz, profile.spec.speed_mps

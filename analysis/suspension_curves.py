@@ -42,9 +42,11 @@ def damping_force(
 
 def plot_curves(out: Path) -> Path:
     """Write the figure (PNG) with nine panels."""
+    # matplotlib is heavy: imported only when a figure is drawn
     import matplotlib
 
     matplotlib.use("Agg")
+    # matplotlib is heavy: imported only when a figure is drawn
     import matplotlib.pyplot as plt
 
     veh = load_vehicle()

@@ -44,9 +44,11 @@ def package_edges(packages: list[str]) -> Counter[tuple[str, str]]:
 
 def draw(out: Path) -> None:
     """Write the figure to ``out``."""
+    # matplotlib is heavy: imported only when a figure is drawn
     import matplotlib
 
     matplotlib.use("Agg")
+    # matplotlib is heavy: imported only when a figure is drawn
     import matplotlib.pyplot as plt
 
     layers = floors()

@@ -27,6 +27,12 @@ from pathlib import Path
 from vbench_bag.cdr import IMU_DOUBLES, IMU_LINEAR_ACCEL, ImuCodec, JointStateCodec
 from vbench_bag.writer import BagWriter
 from vbench_core import contract
+from vbench_core.playback import played, ramp_samples
+from vbench_core.road import generate, make_spec
+from vbench_physics.model import simulate
+from vbench_physics.sensors import load_sensors
+from vbench_physics.suspension import load_suspension
+from vbench_physics.vehicle import load_actuator, load_vehicle
 
 REPO = Path(__file__).resolve().parents[2]
 SUSPENSIONS = ("air_spring", "hp_original", "hp_optimised")
@@ -39,12 +45,6 @@ STREAMS = contract.STREAMS  # the four sample streams, setpoint first
 
 def simulated_bag(folder: Path, suspension: str, t0_ns: int) -> None:
     """Run ``suspension`` on the road through the physics core and write it as a bag."""
-    from vbench_core.playback import played, ramp_samples
-    from vbench_core.road import generate, make_spec
-    from vbench_physics.model import simulate
-    from vbench_physics.sensors import load_sensors
-    from vbench_physics.suspension import load_suspension
-    from vbench_physics.vehicle import load_actuator, load_vehicle
 
     spec = make_spec(road_class=ROAD_CLASS, speed_kmh=SPEED_KMH, duration_s=DURATION_S)
     veh, act, sen = load_vehicle(), load_actuator(), load_sensors()

@@ -103,6 +103,7 @@ class DaskEvaluator:
 def local_cluster(n_workers: int) -> Iterator[Any]:
     """A ``Client`` of a new local cluster of ``n_workers`` processes, one thread each; numba
     in each worker gets ``cores // n_workers`` threads (at least 1). Closed on exit."""
+    # dask's distributed is heavy and optional: imported only for a cluster run
     from distributed import Client, LocalCluster
 
     if n_workers < 1:
@@ -135,6 +136,7 @@ def connect(address: str, timeout_s: float | None = None) -> Iterator[Any]:
         ClusterError: if no scheduler answers there within ``timeout_s`` (default
             :data:`CONNECT_TIMEOUT_S`).
     """
+    # dask's distributed is heavy and optional: imported only for a cluster run
     from distributed import Client
 
     try:

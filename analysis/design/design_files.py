@@ -89,9 +89,11 @@ def plot_front(
 ) -> None:
     """The front relative to the reference strut: a 3-D view and the three 2-D projections,
     coloured by cluster, with the reference strut (1, 1, 1) and the chosen design."""
+    # matplotlib is heavy: imported only when a figure is drawn
     import matplotlib
 
     matplotlib.use("Agg")
+    # matplotlib is heavy: imported only when a figure is drawn
     import matplotlib.pyplot as plt
 
     R = F / reference_F

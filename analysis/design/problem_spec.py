@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from vbench_core.errors import ConfigError
+from vbench_core.yamlconfig import read_yaml
 from vbench_physics.suspension import SuspensionConfig
 
 PROBLEM_NAME = "suspension"
@@ -79,7 +80,6 @@ def load_problem_spec(path: str | Path) -> ProblemSpec:
     Raises:
         ConfigError: naming the file and the key (unknown keys, lower bound above upper, ...).
     """
-    from vbench_core.yamlconfig import read_yaml
 
     data, _ = read_yaml(path, "problem")
     src = f"problem file '{path}'"

@@ -69,6 +69,7 @@ class RerunBridge(Node):
         self.n = int(v["decimate"])
         if self.n < 1:
             raise VbenchError(f"decimate must be >= 1, got {self.n}")
+        # rerun is heavy and optional: imported only when something is logged
         import rerun as rr
 
         self.rr = rr
@@ -101,6 +102,7 @@ class RerunBridge(Node):
 
     def blueprint(self) -> object:
         """One time-series view per quantity."""
+        # rerun is heavy and optional: imported only when something is logged
         import rerun.blueprint as rrb
 
         return rrb.Blueprint(

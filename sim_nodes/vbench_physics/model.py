@@ -12,8 +12,8 @@ import numpy as np
 
 from vbench_physics.kernel import layout, runs, stepping
 from vbench_physics.sensors import NoiseStream, Reading, Readings, Sensors, read, read_one
-from vbench_physics.suspension import SuspensionConfig
-from vbench_physics.vehicle import Actuator, Vehicle, pack
+from vbench_physics.suspension import SuspensionConfig, load_suspension
+from vbench_physics.vehicle import Actuator, Vehicle, load_actuator, load_vehicle, pack
 
 
 @dataclass(frozen=True)
@@ -233,8 +233,6 @@ def warm_up() -> None:
     """Compile every kernel entry point into numba's on-disk cache (a few seconds once cached,
     a minute or more the first time on a machine), so that processes started later, such as
     the bench node, load machine code instead of compiling it."""
-    from vbench_physics.suspension import load_suspension
-    from vbench_physics.vehicle import load_actuator, load_vehicle
 
     veh = load_vehicle()
     n = 8
