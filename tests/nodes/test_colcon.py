@@ -82,7 +82,8 @@ except ModuleNotFoundError:
 for mod in mods:
     m = importlib.import_module(mod)
     assert m.__file__.startswith(inst), (mod, m.__file__)
-ours = [n for n in sys.modules if n.split(".")[0] in ("bench_nodes", "sim_nodes")]
+ours = [n for n in sys.modules if n.split(".")[0] in ("bench_nodes", "sim_nodes", "vbench_core",
+                                                 "vbench_bag", "vbench_physics", "vbench_ros")]
 bad = [n for n in ours if getattr(sys.modules[n], "__file__", None)
        and not sys.modules[n].__file__.startswith(inst)]
 assert not bad and "analysis" not in sys.modules, bad
