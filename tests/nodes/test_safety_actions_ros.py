@@ -277,6 +277,7 @@ FAKE_RECORDER = """
 import rclpy, time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from vbench_core import contract
+from vbench_ros import rostypes
 rclpy.init()
 n = rclpy.create_node("fake_recorder")
 p = n.create_publisher(DiagnosticArray, contract.STATUS_RECORDER.name,
