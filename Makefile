@@ -64,12 +64,15 @@ lint: $(STAMP)
 	@# would be taken for namespace packages of those names
 	cd $(VENV) && bin/lint-imports --config ../pyproject.toml
 
+# two pytest-xdist workers (one per core of the dev machine), each on its own ROS domains
+TEST_WORKERS ?= 2
+
 test: lint
-	$(PY) -m pytest
+	$(PY) -m pytest -n $(TEST_WORKERS) --durations=15
 
 # for iteration: everything but the tests marked slow (CI runs `make test`, all of them)
 test-fast: lint
-	$(PY) -m pytest -m "not slow"
+	$(PY) -m pytest -n $(TEST_WORKERS) -m "not slow"
 
 bench: $(STAMP)
 	$(PY) tests/bench/bench_road.py
@@ -81,6 +84,7 @@ bench: $(STAMP)
 	$(PY) tests/bench/bench_run.py stress --repeat 3 --duration-s 200
 	$(PY) tests/bench/bench_replay.py --repeat 3
 	$(PY) tests/bench/bench_realtime.py --duration-s 200
+	$(PY) tests/bench/bench_spurious_trips.py --runs 20 --duration-s 30
 
 clean-venv:
 	rm -rf $(VENV)

@@ -57,14 +57,26 @@ def vbench_inprocess(*args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.CompletedProcess(["vbench", *args], rc, out.getvalue(), err.getvalue())
 
 
+_DOMAIN_SLOT = [random.Random(os.getpid() + time.time_ns()).randrange(1 << 30)]
+
+
+def next_domain() -> int:
+    """The next ROS domain for a test: VBENCH_TEST_DOMAINS=lo-hi (default 1-100) keeps parallel
+    checkouts apart; within it, each pytest-xdist worker takes the domains congruent to its
+    index (so two tests running at once never share one), in turn from a random start."""
+    lo, _, hi = (int(x) for x in os.environ.get("VBENCH_TEST_DOMAINS", "1-100").partition("-")[::2])
+    workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+    index = int(os.environ.get("PYTEST_XDIST_WORKER", "gw0").removeprefix("gw"))
+    slots = max(1, (hi - lo + 1) // workers)
+    _DOMAIN_SLOT[0] += 1
+    return lo + (_DOMAIN_SLOT[0] % slots) * workers + index % workers
+
+
 @pytest.fixture
 def ros_env() -> dict[str, str]:
     """Environment for ROS processes: a domain of this test's own, discovery on localhost."""
     env = dict(os.environ)
-    # VBENCH_TEST_DOMAINS=lo-hi keeps parallel checkouts on disjoint domains (default 1-100).
-    lo, _, hi = os.environ.get("VBENCH_TEST_DOMAINS", "1-100").partition("-")
-    rng = random.Random(os.getpid() + time.time_ns())
-    env["ROS_DOMAIN_ID"] = str(rng.randint(int(lo), int(hi)))
+    env["ROS_DOMAIN_ID"] = str(next_domain())
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env["PYTHONUNBUFFERED"] = "1"
     return env
@@ -119,7 +131,13 @@ def procs() -> Iterator[Processes]:
 
 def pytest_sessionstart(session: pytest.Session) -> None:
     """Compile the simulator's kernel into numba's cache once, before any test starts a bench
-    node in another process (which would otherwise compile it while a run waits for it)."""
+    node in another process (which would otherwise compile it while a run waits for it). The
+    pytest-xdist workers take a lock, so one compiles and the others load its cache."""
+    import fcntl
+    import tempfile
+
     from vbench_physics.model import warm_up
 
-    warm_up()
+    with open(Path(tempfile.gettempdir()) / "vbench-test-warm-up.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        warm_up()

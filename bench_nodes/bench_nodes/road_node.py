@@ -56,6 +56,7 @@ from vbench_core.exitcodes import EXIT_BAD_INPUT, EXIT_COMPLETED, EXIT_STOPPED, 
 from vbench_core.playback import Player, Sample, settle
 from vbench_core.road_params import ANSWER_TOPICS, RoadNodeParams, prepare
 from vbench_ros import rostypes
+from vbench_ros.priority import raise_node_priority
 
 ANSWER_TIMEOUT_S = 5.0
 
@@ -73,6 +74,8 @@ class RoadNode(Node):
         self.recorder_lead = int(p.recorder_lead)
         self.bench_stream_subscribers = int(p.bench_stream_subscribers)
         self.lead_s = float(p.lead_s)
+        if self.lead_s:  # the real bench's path: paced, and the driver plays by stamp
+            raise_node_priority(self)
         self.min_subscribers = int(p.min_subscribers)
         self.subscriber_timeout_s = float(p.subscriber_timeout_s)
         self._init_state()
@@ -149,7 +152,7 @@ class RoadNode(Node):
                 JointState,
                 contract.ACTUATOR_FEEDBACK.name,
                 self._on_bench_clock,
-                rostypes.qos_profile(contract.ACTUATOR_FEEDBACK.qos),
+                rostypes.qos_profile(contract.NEWEST_QOS),
                 raw=True,
             )
         if self.window:

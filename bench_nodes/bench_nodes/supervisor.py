@@ -34,6 +34,7 @@ from vbench_core import contract, sampletime
 from vbench_core.indicators import RunningRms
 from vbench_core.safety import SENSORS, Event, Supervisor, load_limits
 from vbench_ros import rostypes
+from vbench_ros.priority import raise_node_priority
 from vbench_ros.spinning import run_node
 
 RESET_SERVICE = "/vbench/safety/reset"
@@ -59,6 +60,8 @@ class SupervisorNode(Node):
             paced=bool(paced.value),
             lead_ns=round(float(lead.value) * 1e9),
         )
+        if self.sup.paced:
+            raise_node_priority(self)
         self.running = False
         self.sums = {"accel": RunningRms(), "travel": RunningRms()}  # live RMS (m/s^2, m)
         self._lock = threading.Lock()

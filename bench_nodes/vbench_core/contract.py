@@ -88,6 +88,10 @@ class QosSpec:
 # generous and the recorder counts what it got against what was sent.
 STREAM_QOS = QosSpec("reliable", "volatile", 10_000)
 STATUS_QOS = QosSpec("reliable", "volatile", 50)
+# A reader that needs only the newest sample of a stream (the road node's view of the bench's
+# clock): best effort, so the writer never waits on its acknowledgements or resends to it
+# after a stall of that reader's process.
+NEWEST_QOS = QosSpec("best_effort", "volatile", 1)
 # The e-stop is latched: a late joiner still sees the last state.
 LATCHED_QOS = QosSpec("reliable", "transient_local", 1)
 

@@ -43,6 +43,7 @@ from vbench_physics.sensors import load_sensors
 from vbench_physics.suspension import load_suspension
 from vbench_physics.vehicle import load_actuator, load_vehicle
 from vbench_ros import rostypes
+from vbench_ros.priority import raise_node_priority
 from vbench_ros.spinning import run_node
 
 MODES = ("lockstep", "free_running")
@@ -97,6 +98,7 @@ class BenchNode(Node):
         self.steps = 0
         self.buffer = SetpointBuffer(self.fs, float(v["taper_s"]))
         self.clock_ns = 0  # the stamp of the newest sample of the free-running clock
+        self.behind_max_s = 0.0  # the most its clock fell behind this host's (s): a backlog
         self.estop_wall_ns = 0  # this host's wall clock when the first e-stop arrived
         self._lock = threading.Lock()
 
@@ -145,6 +147,8 @@ class BenchNode(Node):
             f"{self.mode} bench: suspension {self.suspension.name} ({self.suspension.type}), "
             f"actuator {actuator.mode}, {self.fs} Hz"
         )
+        if self.mode == "free_running":  # it stands in for hardware, which no host load stalls
+            raise_node_priority(self)
 
     def _on_setpoint(self, data: bytes) -> None:
         try:
@@ -196,6 +200,7 @@ class BenchNode(Node):
         k = 0
         while not stop.is_set():
             due = int((time.monotonic_ns() - start) / period) + 1
+            self.behind_max_s = max(self.behind_max_s, (due - 1 - k) / self.fs)
             while k < due:
                 stamp = sampletime.stamp_ns(t0_ns, k, self.fs)
                 with self._lock:
@@ -234,6 +239,7 @@ class BenchNode(Node):
                     ("setpoints_late", c.late),
                     ("setpoints_dropped", c.dropped),
                     ("buffered_s", f"{b.depth_s:.3f}"),
+                    ("clock_behind_max_s", f"{self.behind_max_s:.3f}"),
                     ("estop_wall_ns", self.estop_wall_ns or ""),
                 )
             ]

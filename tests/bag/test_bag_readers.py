@@ -26,7 +26,7 @@ import pytest
 import yaml
 from mcap.reader import make_reader
 
-from tests.conftest import BIN, REPO, vbench_exe
+from tests.conftest import BIN, REPO, next_domain, vbench_exe
 from vbench_bag.layout import mcap_file
 from vbench_bag.msgdefs import schema_text
 from vbench_bag.writer import TopicInfo, channel_metadata
@@ -55,10 +55,9 @@ def _log_problems(text: str) -> list[str]:
 def fresh_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A short accelerated run through real processes and DDS."""
     out = tmp_path_factory.mktemp("fresh")
-    lo, _, hi = os.environ.get("VBENCH_TEST_DOMAINS", "1-100").partition("-")
     env = dict(
         os.environ,
-        ROS_DOMAIN_ID=str((os.getpid() % (int(hi) - int(lo) + 1)) + int(lo)),
+        ROS_DOMAIN_ID=str(next_domain()),
         ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
     )
     r = subprocess.run(

@@ -153,28 +153,16 @@ def run_to_action(
     out: Path,
     name: str,
     action: Callable[[subprocess.Popen[str]], tuple[str, ...]],
-    attempts: int = 3,
 ) -> tuple[int, dict, dict, Path]:
     """A 12 s hardware run with the actor doing ``action(run)`` 8 s into the road: (exit code,
-    summary, the actor's record, the bag). The scenario needs a run that reaches the action: a
-    run that tripped before it (a loaded host's genuine stall, which the supervisor must trip
-    on, as a CI run did 0.5 s into the road) is started again, up to ``attempts`` runs, and
-    each such run is named in the failure."""
-    early = []
-    for i in range(attempts):
-        bag = out / f"{name}{i}"
-        run = hw_run(procs, env, out, bag.name, 12)
-        act = actor(procs, env, out / f"actor{i}.json", 8000, *action(run))
-        try:
-            rc, s = finish(run, act)
-        except AssertionError as exc:
-            if "the actor never acted" not in str(exc):
-                raise
-            act.kill()
-            early.append(str(exc)[:300])
-            continue
-        return rc, s, json.loads((out / f"actor{i}.json").read_text()), bag
-    raise AssertionError(f"no run reached the action in {attempts}: {early}")
+    summary, the actor's record, the bag). One run: a run that trips before the action fails
+    the test (the paced nodes' raised priority, vbench_ros.priority, is what keeps a loaded
+    host from tripping it; tests/bench/bench_spurious_trips.py counts such trips)."""
+    bag = out / name
+    run = hw_run(procs, env, out, bag.name, 12)
+    act = actor(procs, env, out / "actor.json", 8000, *action(run))
+    rc, s = finish(run, act)
+    return rc, s, json.loads((out / "actor.json").read_text()), bag
 
 
 def assert_tapered_smoothly(bag_path: Path) -> tuple[np.ndarray, np.ndarray]:
