@@ -68,11 +68,11 @@ lint: $(STAMP)
 TEST_WORKERS ?= 2
 
 test: lint
-	$(PY) -m pytest -n $(TEST_WORKERS) --durations=15
+	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadgroup --durations=15
 
 # for iteration: everything but the tests marked slow (CI runs `make test`, all of them)
 test-fast: lint
-	$(PY) -m pytest -n $(TEST_WORKERS) -m "not slow"
+	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadgroup -m "not slow"
 
 bench: $(STAMP)
 	$(PY) tests/bench/bench_road.py

@@ -64,7 +64,7 @@ def next_domain() -> int:
     """The next ROS domain for a test: VBENCH_TEST_DOMAINS=lo-hi (default 1-100) keeps parallel
     checkouts apart; within it, each pytest-xdist worker takes the domains congruent to its
     index (so two tests running at once never share one), in turn from a random start."""
-    lo, _, hi = (int(x) for x in os.environ.get("VBENCH_TEST_DOMAINS", "1-100").partition("-")[::2])
+    lo, hi = (int(x) for x in os.environ.get("VBENCH_TEST_DOMAINS", "1-100").partition("-")[::2])
     workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
     index = int(os.environ.get("PYTEST_XDIST_WORKER", "gw0").removeprefix("gw"))
     slots = max(1, (hi - lo + 1) // workers)

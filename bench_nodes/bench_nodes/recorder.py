@@ -56,6 +56,7 @@ from vbench_core import contract
 from vbench_core.errors import VbenchError
 from vbench_core.integrity import StampTracker, verdict
 from vbench_ros import rostypes
+from vbench_ros.priority import raise_node_priority
 from vbench_ros.spinning import run_node
 
 STREAMS = contract.STREAMS  # the four sample streams, setpoint first
@@ -88,11 +89,14 @@ class RecorderNode(Node):
                 ("run_info_file", ""),
                 ("fs_hz", contract.SAMPLE_RATE_HZ),
                 ("published_file", ""),
+                ("realtime_priority", False),
             ],
         )
         v = {param.name: param.value for param in p}
         if not v["bag"]:
             raise VbenchError("parameter 'bag' (the bag folder to create) is required")
+        if v["realtime_priority"]:  # a paced run: a starved recorder loses what overflows
+            raise_node_priority(self)  # its queues, beside nodes that have priority
         run_info: dict[str, str] = {"host": socket.gethostname()}
         if v["run_info_file"]:
             try:

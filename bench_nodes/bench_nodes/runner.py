@@ -279,7 +279,12 @@ def _start_listeners(
         "vbench-recorder",
         _params(
             "recorder",
-            {"bag": str(spec.bag), "run_info_file": str(info), "published_file": str(published)},
+            {
+                "bag": str(spec.bag),
+                "run_info_file": str(info),
+                "published_file": str(published),
+                "realtime_priority": spec.hardware,
+            },
         ),
     )
     procs.start(

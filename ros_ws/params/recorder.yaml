@@ -5,3 +5,4 @@ vbench_recorder:
     bag: ""                 # bag folder to create (refused if it exists)
     run_info_file: ""       # YAML of run metadata (configs, road, seed, software)
     fs_hz: 1000             # sample rate of the streams (for gap detection)
+    realtime_priority: false  # raise its priority (vbench_ros/priority.py): `vbench run --hardware`

@@ -209,6 +209,7 @@ def test_run_and_campaign_options_reach_the_bag(
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("paced")  # a paced run, one at a time (test_hardware_ros.py)
 def test_bench_check_move_options_shape_the_recorded_motion(
     procs: Processes, ros_env: dict[str, str], tmp_path: Path
 ) -> None:

@@ -13,7 +13,8 @@ from tests.conftest import REPO, Processes, vbench_exe
 from tests.nodes.test_hardware_ros import stand_in
 from vbench_core import contract
 
-pytestmark = pytest.mark.ros
+# paced runs against the stand-in: one at a time, as in test_hardware_ros.py
+pytestmark = [pytest.mark.ros, pytest.mark.xdist_group("paced")]
 
 
 def _check(env: dict[str, str]) -> tuple[int, dict]:

@@ -24,7 +24,9 @@ import pytest
 from tests.conftest import BIN, REPO, Processes, vbench_exe
 from vbench_core import contract
 
-pytestmark = pytest.mark.ros
+# paced runs against a free-running stand-in: one at a time (make test: --dist loadgroup), so
+# that two of them never share the CPU that their raised priority keeps for them
+pytestmark = [pytest.mark.ros, pytest.mark.xdist_group("paced")]
 MS = 1_000_000
 # a feedback step no actuator can make: the trip limit on its velocity, per sample, with margin
 MAX_STEP_M = 1.0 / contract.SAMPLE_RATE_HZ

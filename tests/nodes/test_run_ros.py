@@ -49,14 +49,25 @@ def _run(env: dict[str, str], *args: str, timeout: float = 600) -> subprocess.Co
     )
 
 
-def _vbench_procs() -> list[str]:
+def _vbench_procs(domain: str) -> list[str]:
+    """This checkout's node processes on ROS domain ``domain``: other checkouts, and the other
+    pytest-xdist worker, run their own ROS tests on this machine, on other domains."""
     out = subprocess.run(
         ["pgrep", "-af", "vbench-(road|sim-bench|recorder|supervisor)"],
         capture_output=True,
         text=True,
     )
-    # this checkout's only: other checkouts run their own ROS tests on this machine
-    return [ln for ln in out.stdout.splitlines() if "pgrep" not in ln and str(BIN) in ln]
+    mine = []
+    for ln in out.stdout.splitlines():
+        if "pgrep" in ln or str(BIN) not in ln:
+            continue
+        try:
+            env = Path(f"/proc/{ln.split()[0]}/environ").read_bytes().split(b"\0")
+        except OSError:  # it ended meanwhile
+            continue
+        if f"ROS_DOMAIN_ID={domain}".encode() in env:
+            mine.append(ln)
+    return mine
 
 
 @pytest.mark.slow
@@ -179,7 +190,7 @@ def test_accelerated_run_is_complete_and_opens_in_rosbags_and_rerun(
     )
     for entity in ("/vbench/sensors/accel", "/vbench/sensors/displacement/position"):
         assert any(entity in ln and "Scalars" in ln for ln in pr.stdout.splitlines()), entity
-    assert not _vbench_procs()
+    assert not _vbench_procs(ros_env["ROS_DOMAIN_ID"])
     assert _shm(int(ros_env["ROS_DOMAIN_ID"])) <= shm_before
 
 
@@ -216,7 +227,7 @@ def test_run_refuses_an_existing_bag_and_an_infeasible_road(
     )
     lines = r.stderr.strip().splitlines()
     assert r.returncode == 2 and len(lines) == 1 and "pre-flight refused" in lines[0]
-    assert not _vbench_procs()
+    assert not _vbench_procs(ros_env["ROS_DOMAIN_ID"])
 
 
 def _ramp_start(bag_path: Path, duration_s: float, seed: int):
@@ -232,6 +243,7 @@ def _ramp_start(bag_path: Path, duration_s: float, seed: int):
     return bag, sp, pos, int(np.nonzero(pos != w_nom[: pos.size])[0][0])
 
 
+@pytest.mark.xdist_group("paced")  # a real-time run: one at a time (test_hardware_ros.py)
 def test_limit_trip_ramps_down_smoothly_and_is_recorded(
     ros_env: dict[str, str], tmp_path: Path
 ) -> None:
