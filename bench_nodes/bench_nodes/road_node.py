@@ -120,6 +120,7 @@ class RoadNode(Node):
         self.guard_acted = 0
         self._settling: list[Sample] = []
         self._lock = threading.Lock()
+        self.signalled = ""  # the signal that asked for a stop (on_signal), until taken
         self._fb = threading.Condition()
         self.feedback_count = 0
 
@@ -218,6 +219,12 @@ class RoadNode(Node):
         resp.success, resp.message = True, f"tapering out from sample {self.player.k}"
         return resp
 
+    def on_signal(self, signum: int, _frame: object) -> None:
+        """SIGINT/SIGTERM: taper out over the stop ramp from the next sample. Never a lock
+        here: the handler runs on the main thread, which may hold one right then (a CI run hung
+        for good on a SIGTERM that arrived inside ``_send_next``; the road never tapered)."""
+        self.signalled = signal.Signals(signum).name
+
     def trip(self, reason: str) -> None:
         """Latch a trip and taper out over the e-stop ramp."""
         with self._lock:
@@ -266,7 +273,7 @@ class RoadNode(Node):
 
     def _may_send(self, k: int) -> bool:
         """Whether sample ``k`` may go out now (called under ``self._fb``)."""
-        if self.tripped is not None:
+        if self.tripped is not None or self.signalled:
             return True  # a taper to neutral never waits
         if self.window and self.feedback_count < k - self.window + 1:
             return False
@@ -319,6 +326,9 @@ class RoadNode(Node):
     def _send_next(self) -> bool:
         """Publish the player's next sample; False when the run is over."""
         with self._lock:
+            if self.signalled:
+                self.player.request_stop(f"signal {self.signalled}")
+                self.signalled = ""
             s = self.player.next()
         if s is None:
             # the guard held the actuator off the player's taper (which ended at 0): settle it
@@ -402,14 +412,8 @@ def main(argv: list[str] | None = None) -> int:
         except VbenchError as exc:
             print(f"vbench_road: {exc}", file=sys.stderr)
             return EXIT_BAD_INPUT
-        n = node
-
-        def on_signal(signum: int, _frame: object) -> None:
-            with n._lock:
-                n.player.request_stop(f"signal {signal.Signals(signum).name}")
-
-        signal.signal(signal.SIGINT, on_signal)
-        signal.signal(signal.SIGTERM, on_signal)
+        signal.signal(signal.SIGINT, node.on_signal)
+        signal.signal(signal.SIGTERM, node.on_signal)
         executor = EventsExecutor()
         executor.add_node(node)
         spinning = threading.Event()
