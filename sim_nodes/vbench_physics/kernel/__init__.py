@@ -10,8 +10,13 @@ Pure numerics, no ROS, no I/O. One module per concern, each importing only those
 * :mod:`.stepping`: the Bogacki-Shampine step and its substeps.
 * :mod:`.runs`: the entry points (one lockstep sample, a full trace, batch metrics).
 
-Every helper is ``inline="always"``: numba inlines it into the entry point that calls it, and
-caches each entry point under its own file only. A change to a helper in another module does
-not invalidate that cache (numba's documented limitation), so after editing any module here
-clear numba's cache (``NUMBA_CACHE_DIR``, or the ``__pycache__`` folders) before trusting a run.
+The small force laws are ``inline="always"`` (numba copies them into their caller before
+LLVM sees it). The step's stages, the state derivatives and the per-kind suspension dispatch
+are not: inlined, the three-stage step copied the dispatch into every stage, and a cold compile
+of every entry point took 213 s; compiled once each and called, 15 s, with results bit-identical
+(``tests/bench/bench_compile.py``), the step about as fast (200 s of hp_original 81 -> 93 ms,
+air_spring 173 ms either way, best of 5). numba caches each function
+under its own file only: a change to a helper in another module does not invalidate a caller
+that inlined it (numba's documented limitation), so after editing any module here clear numba's
+cache (``NUMBA_CACHE_DIR``, or the ``__pycache__`` folders) before trusting a run.
 """

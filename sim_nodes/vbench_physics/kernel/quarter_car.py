@@ -43,7 +43,7 @@ from vbench_physics.kernel.layout import (
 )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def suspension(
     kind: int, p: np.ndarray, xs: float, vs: float, xu: float, vu: float, z0: float, z1: float
 ) -> tuple[tuple[float, float, float], tuple[float, float, float, float, float], float]:
@@ -91,7 +91,7 @@ def actuator_accel(v: np.ndarray, r: float, xa: float, va: float, ft: float) -> 
     return acc
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def derivs(
     kind: int,
     p: np.ndarray,

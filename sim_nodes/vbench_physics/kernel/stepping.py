@@ -15,7 +15,7 @@ from vbench_physics.kernel.layout import N_AUX, N_STATE, V_ACT
 from vbench_physics.kernel.quarter_car import derivs
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _bs3_substep(
     kind: int,
     p: np.ndarray,
@@ -96,7 +96,7 @@ negative real axis to about 2.5; half of it leaves room for the rate to rise wit
 MAX_SUBSTEPS = 256
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def bs3_step(
     kind: int,
     p: np.ndarray,
@@ -129,7 +129,7 @@ def bs3_step(
         _bs3_substep(kind, p, v, y, k, s0, s1, sd0, sd1, h, aux)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def start_derivative(kind: int, p: np.ndarray, v: np.ndarray, y: np.ndarray, k: np.ndarray) -> None:
     """The derivative at rest (setpoint 0) that the first step starts from."""
     d, _, rate = derivs(kind, p, v, y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], 0.0, 0.0)
