@@ -12,6 +12,10 @@ $(STAMP): requirements.lock requirements-test.lock pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q -r requirements.lock -r requirements-test.lock
 	$(PY) -m pip install -q --no-deps -e .
+	@# the ROS package folders on the path too: from the repo root, bench_nodes/ and sim_nodes/
+	@# would otherwise read as namespace packages of those names (lint-imports, any script)
+	printf '%s\n' "$(CURDIR)/bench_nodes" "$(CURDIR)/sim_nodes" \
+	    > "$$($(PY) -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/vbench-floors.pth"
 	@touch $(STAMP)
 
 # The main job: the paper's Table 9 campaign through real ROS processes (accelerated lockstep on
@@ -60,9 +64,7 @@ reference-bags: $(STAMP)
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
-	@# from inside .venv: at the repo root the ROS package folders bench_nodes/ and sim_nodes/
-	@# would be taken for namespace packages of those names
-	cd $(VENV) && bin/lint-imports --config ../pyproject.toml
+	$(VENV)/bin/lint-imports
 
 # two pytest-xdist workers (one per core of the dev machine), each on its own ROS domains
 TEST_WORKERS ?= 2
