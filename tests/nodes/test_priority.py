@@ -19,7 +19,8 @@ note = raise_priority()
 after = threading.Thread(target=time.sleep, args=(2,)); after.start()
 nices = [os.getpriority(os.PRIO_PROCESS, int(t.name)) for t in Path("/proc/self/task").iterdir()]
 group = Path("/proc/self/autogroup")
-print(repr(note), sorted(set(nices)), group.read_text().split()[-1] if group.exists() else "-")
+words = group.read_text().split() if group.exists() else []
+print(repr(note), sorted(set(nices)), words[-1] if words else "-")
 """
 
 
@@ -53,7 +54,8 @@ def test_a_terminal_session_is_left_alone() -> None:
     are raised, but the session's autogroup, which every process of the terminal shares, is
     not."""
     group_file = Path("/proc/self/autogroup")
-    mine = group_file.read_text().split()[-1] if group_file.exists() else "-"
+    words = group_file.read_text().split() if group_file.exists() else []
+    mine = words[-1] if words else "-"  # empty in the root task group (a container's, often)
     note, nices, group = _probe(new_session=False)
     if os.geteuid() == 0:
         assert note == "''" and nices == "[-10]", (note, nices)
