@@ -10,13 +10,13 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(exclude=["test"]),
-    package_data={"vbench_core": ["config/*.yaml"], PACKAGE: ["config/*.xml"]},
+    package_data={"vbench_core": ["config/*.yaml"], "vbench_ros": ["config/*.xml"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (
             f"share/{PACKAGE}/config",
-            glob("vbench_core/config/*.yaml") + glob(f"{PACKAGE}/config/*.xml"),
+            glob("vbench_core/config/*.yaml") + glob("vbench_ros/config/*.xml"),
         ),
     ],
     install_requires=["setuptools"],

@@ -17,6 +17,7 @@ from vbench_bag import cdr
 from vbench_core import contract
 from vbench_core.conformance import Check, Endpoint, Seen, check_stream
 from vbench_ros import rostypes
+from vbench_ros.middleware import init_rclpy
 
 DRIVER_STREAMS = contract.BENCH_STREAMS
 
@@ -77,9 +78,8 @@ def check(
     """Discover, listen for ``duration_s`` (s) and check every driver stream."""
     import rclpy
     from rclpy.experimental import EventsExecutor
-    from rclpy.signals import SignalHandlerOptions
 
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    init_rclpy()
     try:
         node = rclpy.create_node("vbench_bench_check")
         cap = int((duration_s + 1.0) * contract.SAMPLE_RATE_HZ * 2)

@@ -43,7 +43,6 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.duration import Duration
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
-from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
@@ -56,6 +55,7 @@ from vbench_core.exitcodes import EXIT_BAD_INPUT, EXIT_COMPLETED, EXIT_STOPPED, 
 from vbench_core.playback import Player, Sample, settle
 from vbench_core.road_params import ANSWER_TOPICS, RoadNodeParams, prepare
 from vbench_ros import rostypes
+from vbench_ros.middleware import init_rclpy
 from vbench_ros.priority import raise_node_priority
 
 ANSWER_TIMEOUT_S = 5.0
@@ -402,7 +402,7 @@ class RoadNode(Node):
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point: ``vbench-road-node --ros-args --params-file ros_ws/params/road_node.yaml``."""
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    init_rclpy(argv)
     node: RoadNode | None = None
     executor: EventsExecutor | None = None
     spinner: threading.Thread | None = None

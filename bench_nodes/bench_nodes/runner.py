@@ -27,11 +27,10 @@ import yaml
 from vbench_core import contract
 from vbench_core.errors import VbenchError
 from vbench_ros import rostypes
+from vbench_ros.middleware import init_rclpy, use_vbench_profile
 
 BIN = Path(sys.executable).parent
 REPO_PARAMS = Path(__file__).resolve().parents[2] / "ros_ws" / "params"
-FASTDDS_XML = Path(__file__).with_name("config") / "fastdds.xml"
-"""Participant defaults for every run's processes (0.25 s discovery announcements)."""
 
 
 @dataclass
@@ -82,11 +81,10 @@ class StatusWatcher:
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.experimental import EventsExecutor
-        from rclpy.signals import SignalHandlerOptions
         from std_srvs.srv import Trigger
 
         if not rclpy.ok():
-            rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+            init_rclpy()
         self._rclpy = rclpy
         StatusWatcher._n += 1  # one node name per watcher (a campaign makes several)
         self.node = rclpy.create_node(f"vbench_cli_{os.getpid()}_{StatusWatcher._n}")
@@ -220,7 +218,7 @@ def execute(spec: RunSpec, on_progress: Callable[[Progress], None] | None = None
     if spec.hardware and not spec.realtime:
         raise VbenchError("the real bench runs on its sample clock only (--realtime)")
     # before any participant exists (ours, the watcher's, the children's): fast discovery
-    os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(FASTDDS_XML))
+    use_vbench_profile()
     # the nodes' logs beside the bag while it is written, then in its `logs/` folder (rosbag2
     # readers go by metadata.yaml and ignore it); a run that made no bag leaves them beside
     procs = Processes(

@@ -8,8 +8,8 @@ import sys
 from pathlib import Path
 
 from bench_nodes import replay as node
-from bench_nodes.runner import FASTDDS_XML
 from vbench_core.errors import ConfigError
+from vbench_ros.middleware import use_vbench_profile
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -64,7 +64,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
     # localhost-only discovery unless asked: a replay on a laptop never reaches the lab; and
     # the runs' fast discovery profile, so the --to-actuator check sees a bench in time
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "SUBNET" if args.network else "LOCALHOST"
-    os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(FASTDDS_XML))
+    use_vbench_profile()
     if args.network:
         print("vbench replay: --network: discovering over the network", file=sys.stderr)
 

@@ -10,6 +10,7 @@ from typing import Any
 
 from vbench_core.errors import VbenchError
 from vbench_core.exitcodes import EXIT_BAD_INPUT
+from vbench_ros.middleware import init_rclpy
 
 
 def run_node(
@@ -24,9 +25,8 @@ def run_node(
     executor until a signal, join the ``start`` worker, and return ``finish(node)``."""
     import rclpy
     from rclpy.experimental import EventsExecutor
-    from rclpy.signals import SignalHandlerOptions
 
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    init_rclpy(argv)
     stop = threading.Event()
     signal.signal(signal.SIGINT, lambda *_: stop.set())
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
