@@ -41,6 +41,12 @@ from vbench_core import contract
 
 MSG_PREFIX = 1 + 8 + 2 + 4 + 8 + 8  # opcode, length, channel id, sequence, log, publish time
 STREAMS = contract.STREAMS  # the four sample streams, setpoint first
+BATCH_BYTES = 64 << 20
+"""Decompressed chunk records decoded at a time (bytes): a bag's memory is its decoded
+streams plus one such batch, however long the recording."""
+
+Decoded = tuple[np.ndarray, dict[str, np.ndarray]]
+"""One piece of a stream: its stamps (ns) and its fields, one row per message."""
 
 
 class _CorruptError(Exception):
@@ -114,30 +120,30 @@ def load(path: str | Path) -> Bag:
             or missing a contract stream channel.
     """
     paths = mcap_paths(Path(path))
-    parts = [_load_file(p) for p in paths]
-    run: dict[str, str] = {}
-    for _, r in parts:
-        run = r or run
-    if not run:
-        run = _custom_data(Path(path))
-    groups: dict[str, list[list[Rows | bytes]]] = {t.name: [] for t in STREAMS}
-    for g, _ in parts:
-        for name, data in g.items():
-            groups[name].append(data)
     p = paths[0]
-    stamps: dict[str, np.ndarray] = {}
-    fields: dict[str, dict[str, np.ndarray]] = {}
+    pieces: dict[str, list[Decoded]] = {t.name: [] for t in STREAMS}
+    run: dict[str, str] = {}
     try:
-        for t in STREAMS:
-            imu = t is contract.ACCELEROMETER
-            decoded = [_decode(g, imu) for g in groups[t.name]]
-            st = np.concatenate([d[0] for d in decoded])
-            fl = {k: _concat([d[1][k] for d in decoded]) for k in decoded[0][1]}
-            order = np.argsort(st, kind="stable")
-            stamps[t.name] = st[order]
-            fields[t.name] = {k: v[order] for k, v in fl.items()}
+        for f in paths:
+            got, r = _load_file(f)
+            run = r or run
+            for name, decoded in got.items():
+                pieces[name] += decoded
     except cdr.CdrError as exc:
         raise BagReadError(f"'{p}': a message does not decode ({exc})") from None
+    if not run:
+        run = _custom_data(Path(path))
+    stamps: dict[str, np.ndarray] = {}
+    fields: dict[str, dict[str, np.ndarray]] = {}
+    for t in STREAMS:
+        decoded = pieces.pop(t.name) or [_empty(t is contract.ACCELEROMETER)]
+        st = np.concatenate([d[0] for d in decoded])
+        fl = {k: _concat([d[1][k] for d in decoded]) for k in decoded[0][1]}
+        del decoded
+        if st.size > 1 and np.any(st[1:] < st[:-1]):  # else in order: no sorted copy
+            order = np.argsort(st, kind="stable")
+            st, fl = st[order], {k: v[order] for k, v in fl.items()}
+        stamps[t.name], fields[t.name] = st, fl
     return Bag(p, run, stamps, fields)
 
 
@@ -165,8 +171,9 @@ def _custom_data(path: Path) -> dict[str, str]:
     return {str(k): str(v) for k, v in cd.items()} if isinstance(cd, dict) else {}
 
 
-def _load_file(p: Path) -> tuple[dict[str, list[Rows | bytes]], dict[str, str]]:
-    """One MCAP file's contract streams (gathered, not decoded) and its ``vbench.run``."""
+def _load_file(p: Path) -> tuple[dict[str, list[Decoded]], dict[str, str]]:
+    """One MCAP file's contract streams (decoded, in pieces of :data:`BATCH_BYTES`) and its
+    ``vbench.run``."""
     from mcap.exceptions import McapError
     from mcap.reader import make_reader
 
@@ -202,7 +209,9 @@ def _load_file(p: Path) -> tuple[dict[str, list[Rows | bytes]], dict[str, str]]:
                 summary.statistics.channel_message_counts.values() if summary.statistics else [1]
             ):
                 raise BagReadError(f"'{p}' has no chunk index (an unchunked MCAP): not supported")
-            groups = _gather(fh, summary, {ids[t.name] for t in STREAMS})
+            groups = _gather(
+                fh, summary, {ids[t.name]: t is contract.ACCELEROMETER for t in STREAMS}
+            )
     except BagReadError:
         raise
     except (_CorruptError, McapError, struct.error, OSError, EOFError, ValueError, KeyError) as exc:
@@ -213,15 +222,39 @@ def _load_file(p: Path) -> tuple[dict[str, list[Rows | bytes]], dict[str, str]]:
     return {t.name: groups.get(ids[t.name], []) for t in STREAMS}, run
 
 
-def _gather(fh: Any, summary: Any, wanted: set[int]) -> dict[int, list[Rows | bytes]]:
-    """Per channel, its messages' data: one :class:`Rows` when every message has the same
-    length, else the messages as bytes. Chunks are decompressed into one buffer and each
-    channel is gathered from it in one numpy operation."""
+def _gather(fh: Any, summary: Any, wanted: dict[int, bool]) -> dict[int, list[Decoded]]:
+    """Per wanted channel (id: whether it is the IMU), its messages decoded: chunks are
+    decompressed into a buffer of up to :data:`BATCH_BYTES`, each channel is gathered from it
+    in one numpy operation (:func:`_channel_data`) and decoded, and the buffer is dropped, so
+    memory holds the decoded streams and one batch, not the whole file."""
+    out: dict[int, list[Decoded]] = {c: [] for c in wanted}
     pieces: list[bytes] = []
     offsets: dict[int, list[np.ndarray]] = {c: [] for c in wanted}
     ends: dict[int, list[np.ndarray]] = {c: [] for c in wanted}  # each message's chunk end
     begins: dict[int, list[np.ndarray]] = {c: [] for c in wanted}
     base = 0
+
+    def decode_batch() -> None:
+        everything = b"".join(pieces)
+        buf = np.frombuffer(everything, dtype=np.uint8)
+        for c, o in offsets.items():
+            if not o:
+                continue
+            parts = _channel_data(
+                buf,
+                everything,
+                np.concatenate(o),
+                np.concatenate(begins[c]),
+                np.concatenate(ends[c]),
+                c,
+            )
+            if parts:
+                out[c].append(_decode(parts, wanted[c]))
+            o.clear()
+            begins[c].clear()
+            ends[c].clear()
+        pieces.clear()
+
     for ci in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
         indexed = bool(ci.message_index_offsets)  # a writer may leave message indexes out
         chans = [c for c in ci.message_index_offsets if c in wanted] if indexed else None
@@ -232,7 +265,7 @@ def _gather(fh: Any, summary: Any, wanted: set[int]) -> dict[int, list[Rows | by
         if len(rec) != ci.chunk_length + ci.message_index_length or rec[0] != OP_CHUNK:
             raise _CorruptError(f"chunk at {ci.chunk_start_offset}")
         records = _chunk_records(rec, ci)
-        walked = None if indexed else _walk_offsets(records, wanted)
+        walked = None if indexed else _walk_offsets(records, set(wanted))
         for c in chans if chans is not None else sorted(walked or {}):
             offs = (
                 walked[c]
@@ -244,20 +277,11 @@ def _gather(fh: Any, summary: Any, wanted: set[int]) -> dict[int, list[Rows | by
             begins[c].append(np.full(offs.size, base, dtype=np.int64))
         pieces.append(records)
         base += len(records)
-    everything = b"".join(pieces)
-    buf = np.frombuffer(everything, dtype=np.uint8)
-    empty = np.zeros(0, np.int64)
-    return {
-        c: _channel_data(
-            buf,
-            everything,
-            np.concatenate(o) if o else empty,
-            np.concatenate(begins[c]) if o else empty,
-            np.concatenate(ends[c]) if o else empty,
-            c,
-        )
-        for c, o in offsets.items()
-    }
+        if base >= BATCH_BYTES:
+            decode_batch()
+            base = 0
+    decode_batch()
+    return out
 
 
 def _chunk_records(rec: bytes, ci: Any) -> bytes:

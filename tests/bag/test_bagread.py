@@ -11,8 +11,9 @@ import pytest
 from rosbags.highlevel import AnyReader
 
 from tests.conftest import REPO
-from vbench_bag import cdr
+from vbench_bag import cdr, reader
 from vbench_bag.reader import STREAMS, BagReadError, Rows, _decode, load
+from vbench_bag.writer import BagWriter
 from vbench_core import contract
 
 REF = REPO / "bags" / "reference"
@@ -141,3 +142,44 @@ def test_missing_channel_is_refused(tmp_path: Path) -> None:
     with pytest.raises(BagReadError, match="no channel /vbench/sensors/accel"):
         load(dst)
     shutil.rmtree(tmp_path)
+
+
+@pytest.mark.parametrize("run", RUNS)
+def test_batch_by_batch_decoding_equals_rosbags(run: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """One batch per chunk (the bounded-memory path of a long recording) reads every message
+    as rosbags does, bit for bit."""
+    monkeypatch.setattr(reader, "BATCH_BYTES", 1)
+    ours, ref = _ours(load(REF / run)), _rosbags(REF / run)
+    for t in STREAMS:
+        np.testing.assert_array_equal(ours[t.name][0], ref[t.name][0])
+        np.testing.assert_array_equal(ours[t.name][1], ref[t.name][1])
+
+
+def test_shapes_that_change_between_batches_are_nan_padded_as_in_one(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A stream whose layout changes from chunk to chunk (one joint, then two; another
+    frame): batch by batch, the same arrays as all in one batch."""
+    ticks = iter(range(10**6))
+    bw = BagWriter(tmp_path / "mixed", STREAMS, {"fs_hz": "1000"}, clock=lambda: next(ticks))
+    one = cdr.JointStateCodec("bench", ["suspension"], 1, 0, 1)
+    two = cdr.JointStateCodec("bench", ["suspension", "tyre"], 2, 0, 2)
+    other = cdr.JointStateCodec("other", ["suspension", "tyre"], 2, 0, 2)
+    imu = cdr.ImuCodec(contract.FRAME_SPRUNG_MASS)
+    for k in range(60):
+        ns = 10**9 + k * 10**6
+        codec = (one, two, other)[k // 20]
+        pos = (0.1 * k,) if codec is one else (0.1 * k, 0.2)
+        eff = (0.0,) if codec is one else (0.0, 1.0)
+        bw.write(contract.DISPLACEMENT.name, codec.encode(1, k * 10**6, pos, (), eff), ns, ns)
+        bw.write(contract.ACCELEROMETER.name, imu.encode(1, k * 10**6, [k] * 37), ns, ns)
+    bw.close({"outcome": "completed"})
+    whole = load(tmp_path / "mixed")
+    monkeypatch.setattr(reader, "BATCH_BYTES", 1)
+    parts = load(tmp_path / "mixed")
+    for t in STREAMS:
+        np.testing.assert_array_equal(parts.stamps[t.name], whole.stamps[t.name])
+        for k, v in whole.fields[t.name].items():
+            np.testing.assert_array_equal(parts.fields[t.name][k], v)
+    pos = parts.fields[contract.DISPLACEMENT.name]["position"]
+    assert pos.shape == (60, 2) and np.isnan(pos[:20, 1]).all() and pos[59, 1] == 0.2
