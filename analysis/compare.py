@@ -69,6 +69,11 @@ METRICS: tuple[Metric, ...] = (
 HEADLINE = ("rms_accel", "rms_deflection", "rms_tyre_load")
 
 
+SERIES_S = 10.0
+"""Time histories kept per run (s from the window's start): the report's span; a run's
+memory does not grow with its length beyond it."""
+
+
 @dataclass
 class RunSummary:
     """One bag reduced to its indicators, plus what the report plots (SI units)."""
@@ -83,6 +88,8 @@ class RunSummary:
     road_fit: IsoFit
     window_s: tuple[float, float]
     series: dict[str, np.ndarray] = field(repr=False)
+    """The first :data:`SERIES_S` of the window: time (s), road, acceleration, deflection and
+    tyre load."""
     spectra: dict[str, np.ndarray] = field(repr=False)
     recovered: str | None = None  # the warning line of a bag that 'bag recover' repaired
     findings: Findings = field(default_factory=dict)
@@ -136,7 +143,11 @@ def summarise(path: str | Path, seg_s: float = 20.0) -> RunSummary:
         "sat_rod": saturation_share(on_disp(column(bag, disp_name, "effort", 1))[win] > 0.5),
         "road_gd_n0": road_fit.gd_n0_m3,
     }
-    t = np.arange(n) / fs + rec.window.start / fs
+    # what the report plots (one sample past SERIES_S, its cut being t < t[0] + SERIES_S),
+    # copied, so that the run's full arrays are freed
+    head = slice(0, min(n, round(SERIES_S * fs) + 1))
+    t = np.arange(head.stop) / fs + rec.window.start / fs
+    series = {"road": w, "accel": a, "deflection": dz, "tyre_load": f_t}
     return RunSummary(
         path=bag.path,
         suspension=run.get("suspension", Path(path).name),
@@ -147,7 +158,7 @@ def summarise(path: str | Path, seg_s: float = 20.0) -> RunSummary:
         values=values,
         road_fit=road_fit,
         window_s=(rec.window.start / fs, rec.window.stop / fs),
-        series={"t": t, "road": w, "accel": a, "deflection": dz, "tyre_load": f_t},
+        series={"t": t} | {k: v[head].copy() for k, v in series.items()},
         spectra={"f": f, "psd_accel": p_a, "psd_road": p_w, "h1": h1, "coherence": coh},
         recovered=recovery_note(bag),
         findings=rec.findings,

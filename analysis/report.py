@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.compare import HEADLINE, METRICS, Comparison, RunSummary, table
+from analysis.compare import HEADLINE, METRICS, SERIES_S, Comparison, RunSummary, table
 from vbench_core.errors import VbenchError
 
 
@@ -38,7 +38,7 @@ def _fig(rows: int, cols: int = 1, h: float = 2.4):
     return plt, fig, ax
 
 
-def time_histories(c: Comparison, out: Path, span_s: float = 10.0) -> Path:
+def time_histories(c: Comparison, out: Path, span_s: float = SERIES_S) -> Path:
     """Road, acceleration, deflection and tyre load over the first ``span_s`` of the window."""
     plt, fig, ax = _fig(4, h=2.0)
     panels = [
