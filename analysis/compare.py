@@ -32,7 +32,7 @@ import numpy as np
 from analysis.recorded import RecordedRun, column, from_bag, require_window
 from analysis.spectra import psd, transmissibility
 from analysis.weighting import wk_weighted
-from vbench_bag.reader import Bag, BagReadError, load, recovery_note, require_constants
+from vbench_bag.reader import BagReadError, load, recovery_note, require_constants
 from vbench_core import contract, iso8608
 from vbench_core.errors import VbenchError
 from vbench_core.indicators import crest_factor, peak, rms, saturation_share, tyre_load_from_rod
@@ -101,18 +101,27 @@ def summarise(path: str | Path, seg_s: float = 20.0) -> RunSummary:
     bag = load(path)
     require_constants(bag)
     rec = from_bag(bag)
-    run = bag.run
+    run, bag_path, recovered = bag.run, bag.path, recovery_note(bag)
     fs, win = rec.fs_hz, rec.window.slice
+    disp_name, acc_name = contract.DISPLACEMENT.name, contract.ACCELEROMETER.name
+    on_disp = rec.placements[disp_name].grid
+    acc_cov0 = rec.placements[acc_name].grid(bag.fields[acc_name]["cov0"])
+    saturated = {
+        "sat_accel": saturation_share(acc_cov0[win] == -1.0),
+        "sat_wire": saturation_share(on_disp(column(bag, disp_name, "effort", 0))[win] > 0.5),
+        "sat_rod": saturation_share(on_disp(column(bag, disp_name, "effort", 1))[win] > 0.5),
+    }
+    del bag, acc_cov0  # the run's messages: from here on, its grids are all that is used
     kt, ct = float(run["tyre_stiffness_n_per_m"]), float(run["tyre_damping_n_s_per_m"])
     speed_kmh = float(run.get("speed_kmh", "nan"))
     a, wire, rod = rec.accel_z[win], rec.wire_m[win], rec.rod_m[win]
     sp_name = contract.ACTUATOR_SETPOINT.name
     require_window(
-        bag.path, "setpoint", sp_name, rec.road_m, rec.placements[sp_name], rec.window, rec.findings
+        bag_path, "setpoint", sp_name, rec.road_m, rec.placements[sp_name], rec.window, rec.findings
     )
     w = rec.road_m[win]
     f_t = tyre_load_from_rod(rod, fs, kt, ct)
-    wk = wk_weighted(_wk_record(bag, rec), fs)[win]  # filtered from the record's start
+    wk = wk_weighted(_wk_record(bag_path, rec), fs)[win]  # filtered from the record's start
     n = a.size
     seg = min(seg_s, n / fs / 4)  # at least 4 segments (7 with overlap) on short runs
     speed = speed_kmh / 3.6
@@ -124,9 +133,6 @@ def summarise(path: str | Path, seg_s: float = 20.0) -> RunSummary:
     f, p_a = psd(a, fs, seg)
     _, p_w = psd(w, fs, seg)
     _, h1, coh = transmissibility(w, a, fs, seg)
-    disp_name, acc_name = contract.DISPLACEMENT.name, contract.ACCELEROMETER.name
-    on_disp = rec.placements[disp_name].grid
-    acc_cov0 = rec.placements[acc_name].grid(bag.fields[acc_name]["cov0"])
     dz = wire - wire.mean()
     values = {
         "rms_accel": rec.metrics.rms_accel_mps2,
@@ -138,9 +144,7 @@ def summarise(path: str | Path, seg_s: float = 20.0) -> RunSummary:
         "crest_accel": crest_factor(a),
         "peak_deflection": peak(dz),
         "peak_tyre_load": peak(f_t),
-        "sat_accel": saturation_share(acc_cov0[win] == -1.0),
-        "sat_wire": saturation_share(on_disp(column(bag, disp_name, "effort", 0))[win] > 0.5),
-        "sat_rod": saturation_share(on_disp(column(bag, disp_name, "effort", 1))[win] > 0.5),
+        **saturated,
         "road_gd_n0": road_fit.gd_n0_m3,
     }
     # what the report plots (one sample past SERIES_S, its cut being t < t[0] + SERIES_S),
@@ -149,7 +153,7 @@ def summarise(path: str | Path, seg_s: float = 20.0) -> RunSummary:
     t = np.arange(head.stop) / fs + rec.window.start / fs
     series = {"road": w, "accel": a, "deflection": dz, "tyre_load": f_t}
     return RunSummary(
-        path=bag.path,
+        path=bag_path,
         suspension=run.get("suspension", Path(path).name),
         seed=run.get("seed", "?"),
         road=run.get("road", "?"),
@@ -160,12 +164,12 @@ def summarise(path: str | Path, seg_s: float = 20.0) -> RunSummary:
         window_s=(rec.window.start / fs, rec.window.stop / fs),
         series={"t": t} | {k: v[head].copy() for k, v in series.items()},
         spectra={"f": f, "psd_accel": p_a, "psd_road": p_w, "h1": h1, "coherence": coh},
-        recovered=recovery_note(bag),
+        recovered=recovered,
         findings=rec.findings,
     )
 
 
-def _wk_record(bag: Bag, rec: RecordedRun) -> np.ndarray:
+def _wk_record(bag_path: Path, rec: RecordedRun) -> np.ndarray:
     """The accelerometer from the record's start to the end of its samples that follow the
     window without a break, for the causal Wk filter (m/s^2).
 
@@ -177,7 +181,7 @@ def _wk_record(bag: Bag, rec: RecordedRun) -> np.ndarray:
     early = int(np.count_nonzero(bad < rec.window.stop))
     if early:
         raise BagReadError(
-            f"'{bag.path}': {contract.ACCELEROMETER.name}: {early} samples "
+            f"'{bag_path}': {contract.ACCELEROMETER.name}: {early} samples "
             "missing or NaN in the record before the analysis window ends (the "
             "Wk filter runs from its start)"
         )
