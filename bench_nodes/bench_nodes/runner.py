@@ -27,7 +27,7 @@ import yaml
 from vbench_core import contract
 from vbench_core.errors import VbenchError
 from vbench_ros import rostypes
-from vbench_ros.middleware import init_rclpy, use_vbench_profile
+from vbench_ros.middleware import init_rclpy
 
 BIN = Path(sys.executable).parent
 REPO_PARAMS = Path(__file__).resolve().parents[2] / "ros_ws" / "params"
@@ -217,8 +217,6 @@ def execute(spec: RunSpec, on_progress: Callable[[Progress], None] | None = None
     """
     if spec.hardware and not spec.realtime:
         raise VbenchError("the real bench runs on its sample clock only (--realtime)")
-    # before any participant exists (ours, the watcher's, the children's): fast discovery
-    use_vbench_profile()
     # the nodes' logs beside the bag while it is written, then in its `logs/` folder (rosbag2
     # readers go by metadata.yaml and ignore it); a run that made no bag leaves them beside
     procs = Processes(

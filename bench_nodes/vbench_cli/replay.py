@@ -9,7 +9,6 @@ from pathlib import Path
 
 from bench_nodes import replay as node
 from vbench_core.errors import ConfigError
-from vbench_ros.middleware import use_vbench_profile
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -61,10 +60,9 @@ def cmd_replay(args: argparse.Namespace) -> int:
         raise ConfigError(f"--duration-s must be > 0, got {args.duration_s:g}")
     if not args.start_s >= 0.0 or args.wait_subscribers < 0:
         raise ConfigError("--start-s and --wait-subscribers must be >= 0")
-    # localhost-only discovery unless asked: a replay on a laptop never reaches the lab; and
-    # the runs' fast discovery profile, so the --to-actuator check sees a bench in time
+    # localhost-only discovery unless asked: a replay on a laptop never reaches the lab (the
+    # node's init_rclpy loads the runs' fast discovery profile, so --to-actuator sees a bench)
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "SUBNET" if args.network else "LOCALHOST"
-    use_vbench_profile()
     if args.network:
         print("vbench replay: --network: discovering over the network", file=sys.stderr)
 
