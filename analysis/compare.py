@@ -29,10 +29,10 @@ from typing import Any
 
 import numpy as np
 
-from analysis.recorded import RecordedRun, column, from_bag, require_window
+from analysis.recorded import RecordedRun, from_bag, require_window
 from analysis.spectra import psd, transmissibility
 from analysis.weighting import wk_weighted
-from vbench_bag.reader import BagReadError, load, recovery_note, require_constants
+from vbench_bag.reader import ACCEL_Z, BagReadError, load, recovery_note, require_constants
 from vbench_core import contract, iso8608
 from vbench_core.errors import VbenchError
 from vbench_core.indicators import crest_factor, peak, rms, saturation_share, tyre_load_from_rod
@@ -69,6 +69,14 @@ METRICS: tuple[Metric, ...] = (
 HEADLINE = ("rms_accel", "rms_deflection", "rms_tyre_load")
 
 
+LOADED = {
+    contract.ACTUATOR_SETPOINT.name: ("position",),
+    contract.ACTUATOR_FEEDBACK.name: ("position",),
+    contract.ACCELEROMETER.name: (ACCEL_Z, "cov0"),
+    contract.DISPLACEMENT.name: ("position", "effort"),
+}
+"""The fields a comparison reads of each stream (the rest are not loaded)."""
+
 SERIES_S = 10.0
 """Time histories kept per run (s from the window's start): the report's span; a run's
 memory does not grow with its length beyond it."""
@@ -98,31 +106,32 @@ class RunSummary:
 
 def summarise(path: str | Path, seg_s: float = 20.0) -> RunSummary:
     """Load one bag and compute its indicators, spectra and road fit."""
-    bag = load(path)
+    bag = load(path, LOADED)
     require_constants(bag)
-    rec = from_bag(bag)
     run, bag_path, recovered = bag.run, bag.path, recovery_note(bag)
-    fs, win = rec.fs_hz, rec.window.slice
-    disp_name, acc_name = contract.DISPLACEMENT.name, contract.ACCELEROMETER.name
-    on_disp = rec.placements[disp_name].grid
-    acc_cov0 = rec.placements[acc_name].grid(bag.fields[acc_name]["cov0"])
-    saturated = {
-        "sat_accel": saturation_share(acc_cov0[win] == -1.0),
-        "sat_wire": saturation_share(on_disp(column(bag, disp_name, "effort", 0))[win] > 0.5),
-        "sat_rod": saturation_share(on_disp(column(bag, disp_name, "effort", 1))[win] > 0.5),
-    }
-    del bag, acc_cov0  # the run's messages: from here on, its grids are all that is used
-    kt, ct = float(run["tyre_stiffness_n_per_m"]), float(run["tyre_damping_n_s_per_m"])
-    speed_kmh = float(run.get("speed_kmh", "nan"))
-    a, wire, rod = rec.accel_z[win], rec.wire_m[win], rec.rod_m[win]
+    rec = from_bag(bag, consume=True)  # the run's messages: from here on, its grids
+    fs, window, metrics, findings = rec.fs_hz, rec.window, rec.metrics, rec.findings
     sp_name = contract.ACTUATOR_SETPOINT.name
     require_window(
-        bag_path, "setpoint", sp_name, rec.road_m, rec.placements[sp_name], rec.window, rec.findings
+        bag_path, "setpoint", sp_name, rec.road_m, rec.placements[sp_name], window, findings
     )
-    w = rec.road_m[win]
-    f_t = tyre_load_from_rod(rod, fs, kt, ct)
+    win = window.slice
+    saturated = {f"sat_{k}": saturation_share(v[win]) for k, v in rec.saturated.items()}
+    kt, ct = float(run["tyre_stiffness_n_per_m"]), float(run["tyre_damping_n_s_per_m"])
+    speed_kmh = float(run.get("speed_kmh", "nan"))
+    a, w, wire = rec.accel_z[win], rec.road_m[win], rec.wire_m[win]
+    f_t = tyre_load_from_rod(rec.rod_m[win], fs, kt, ct)
     wk = wk_weighted(_wk_record(bag_path, rec), fs)[win]  # filtered from the record's start
+    dz = wire - wire.mean()
     n = a.size
+    # what the report plots (one sample past SERIES_S, its cut being t < t[0] + SERIES_S),
+    # copied; then only the road and the acceleration are kept, for the spectra (memory)
+    head = slice(0, min(n, round(SERIES_S * fs) + 1))
+    t = np.arange(head.stop) / fs + window.start / fs
+    series = {"road": w, "accel": a, "deflection": dz, "tyre_load": f_t}
+    series = {"t": t} | {k: v[head].copy() for k, v in series.items()}
+    wk_rms, peak_dz, peak_f_t = rms(wk), peak(dz), peak(f_t)
+    del rec, wire, f_t, wk, dz
     seg = min(seg_s, n / fs / 4)  # at least 4 segments (7 with overlap) on short runs
     speed = speed_kmh / 3.6
     # the played road is high-passed (the run's highpass_hz): fit above 3x that corner
@@ -133,25 +142,19 @@ def summarise(path: str | Path, seg_s: float = 20.0) -> RunSummary:
     f, p_a = psd(a, fs, seg)
     _, p_w = psd(w, fs, seg)
     _, h1, coh = transmissibility(w, a, fs, seg)
-    dz = wire - wire.mean()
     values = {
-        "rms_accel": rec.metrics.rms_accel_mps2,
-        "wk_rms_accel": rms(wk),
-        "rms_deflection": rec.metrics.rms_deflection_m,
-        "rms_tyre_load": rec.metrics.rms_tire_load_n,
-        "rms_tyre_load_spring": rec.metrics.rms_tire_load_spring_n,
+        "rms_accel": metrics.rms_accel_mps2,
+        "wk_rms_accel": wk_rms,
+        "rms_deflection": metrics.rms_deflection_m,
+        "rms_tyre_load": metrics.rms_tire_load_n,
+        "rms_tyre_load_spring": metrics.rms_tire_load_spring_n,
         "peak_accel": peak(a),
         "crest_accel": crest_factor(a),
-        "peak_deflection": peak(dz),
-        "peak_tyre_load": peak(f_t),
+        "peak_deflection": peak_dz,
+        "peak_tyre_load": peak_f_t,
         **saturated,
         "road_gd_n0": road_fit.gd_n0_m3,
     }
-    # what the report plots (one sample past SERIES_S, its cut being t < t[0] + SERIES_S),
-    # copied, so that the run's full arrays are freed
-    head = slice(0, min(n, round(SERIES_S * fs) + 1))
-    t = np.arange(head.stop) / fs + rec.window.start / fs
-    series = {"road": w, "accel": a, "deflection": dz, "tyre_load": f_t}
     return RunSummary(
         path=bag_path,
         suspension=run.get("suspension", Path(path).name),
@@ -161,11 +164,11 @@ def summarise(path: str | Path, seg_s: float = 20.0) -> RunSummary:
         fs_hz=fs,
         values=values,
         road_fit=road_fit,
-        window_s=(rec.window.start / fs, rec.window.stop / fs),
-        series={"t": t} | {k: v[head].copy() for k, v in series.items()},
+        window_s=(window.start / fs, window.stop / fs),
+        series=series,
         spectra={"f": f, "psd_accel": p_a, "psd_road": p_w, "h1": h1, "coherence": coh},
         recovered=recovered,
-        findings=rec.findings,
+        findings=findings,
     )
 
 

@@ -14,6 +14,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from vbench_bag.errors import BagReadError
+from vbench_bag.reader import ACCEL_Z
 from vbench_core import contract
 from vbench_core.drive import MAX_SAMPLES
 from vbench_core.indicators import SETTLE_S, RunMetrics, Window, analysis_window, from_sensors
@@ -45,6 +46,10 @@ class RecordedRun:
     clock: SampleClock
     placements: dict[str, Placement] = field(repr=False)
     findings: Findings
+    saturated: dict[str, np.ndarray] = field(repr=False)
+    """Per sensor (``accel``, ``wire``, ``rod``), the samples it flagged as saturated (grids of
+    bool; False where none was placed): the IMU's ``linear_acceleration_covariance[0] = -1``,
+    and the displacement efforts' ``1.0``."""
 
 
 class BagLike(Protocol):
@@ -96,13 +101,20 @@ def column(bag: BagLike, topic: str, key: str, j: int) -> np.ndarray:
     a = bag.fields[topic][key]
     if a.ndim == 2 and a.shape[1] > j:
         return a[:, j]
-    return np.full(bag.stamps[topic].size, np.nan)
+    return np.full(a.shape[0], np.nan)  # one row per message, whatever its width
+
+
+def accel_z(bag: BagLike) -> np.ndarray:
+    """The IMU's vertical acceleration (m/s^2), one value per message: ``accel``'s z column, or
+    the ``accel_z`` field a lean load kept instead (``vbench_bag.reader.ACCEL_Z``)."""
+    f = bag.fields[contract.ACCELEROMETER.name]
+    return f[ACCEL_Z] if ACCEL_Z in f else column(bag, contract.ACCELEROMETER.name, "accel", 2)
 
 
 def _used(bag: BagLike, topic: str) -> np.ndarray:
     """The values of a stream that the analysis uses, one row per message."""
     if topic == contract.ACCELEROMETER.name:
-        return column(bag, topic, "accel", 2)[:, None]
+        return accel_z(bag)[:, None]
     if topic == contract.DISPLACEMENT.name:
         return np.stack([column(bag, topic, "position", j) for j in (0, 1)], axis=1)
     return column(bag, topic, "position", 0)[:, None]
@@ -113,20 +125,27 @@ def findings_of(bag: BagLike, placements: dict[str, Placement]) -> Findings:
     are NaN, infinite or missing (:data:`vbench_core.samplegrid.Findings`)."""
     out: Findings = {}
     for topic, p in placements.items():
-        kept = p.placed | p.around
-        bad = ~np.all(np.isfinite(_used(bag, topic)), axis=1)
-        counts = {**p.counts, "nonfinite": int(np.count_nonzero(bad & kept))}
-        counts = {k: v for k, v in counts.items() if v}
+        counts = _finding(bag, topic, p)
         if counts:
             out[topic] = counts
     return out
 
 
-def from_bag(bag: BagLike, settle_s: float = SETTLE_S) -> RecordedRun:
+def _finding(bag: BagLike, topic: str, p: Placement) -> dict[str, int]:
+    """One topic's :func:`findings_of` (nonzero counts only)."""
+    kept = p.placed | p.around
+    bad = ~np.all(np.isfinite(_used(bag, topic)), axis=1)
+    counts = {**p.counts, "nonfinite": int(np.count_nonzero(bad & kept))}
+    return {k: v for k, v in counts.items() if v}
+
+
+def from_bag(bag: BagLike, settle_s: float = SETTLE_S, consume: bool = False) -> RecordedRun:
     """Indicators over the documented window, k_t and c_t read from the run's own metadata.
 
     Every stream is put on the run's own grid (:func:`run_clock`); the window ends early where
-    the road's setpoints or the accelerometer's samples do (a run that stopped).
+    the road's setpoints or the accelerometer's samples do (a run that stopped). With
+    ``consume``, each stream's stamps and fields are dropped from ``bag`` once they are on the
+    grid, so that a long run is never held twice (memory); ``bag`` is then empty.
 
     Raises:
         BagReadError: bad run metadata; samples missing, or NaN, in the analysis window.
@@ -140,13 +159,34 @@ def from_bag(bag: BagLike, settle_s: float = SETTLE_S) -> RecordedRun:
         raise BagReadError(f"'{bag.path}': run metadata lacks {exc}") from None
     fs, m_in, n_run = clock.fs_hz, int(run["ramp_in_samples"]), int(run["run_samples"])
     sp_name = contract.ACTUATOR_SETPOINT.name
-    places = {t: place(s, clock, own=t == sp_name) for t, s in bag.stamps.items()}
-    findings = findings_of(bag, places)
+    places: dict[str, Placement] = {}
+    findings: Findings = {}
+    for t in list(bag.stamps):  # one stream at a time: with consume, memory holds one more
+        p = places[t] = place(bag.stamps[t], clock, own=t == sp_name)
+        if consume:
+            del bag.stamps[t]
+        counts = _finding(bag, t, p)
+        if counts:
+            findings[t] = counts
     acc_name, disp_name = contract.ACCELEROMETER.name, contract.DISPLACEMENT.name
-    road = places[sp_name].grid(column(bag, sp_name, "position", 0))
-    acc = places[acc_name].grid(column(bag, acc_name, "accel", 2))
-    wire = places[disp_name].grid(column(bag, disp_name, "position", 0))
-    rod = places[disp_name].grid(column(bag, disp_name, "position", 1))
+
+    def grid(topic: str, key: str, j: int) -> np.ndarray:
+        return places[topic].grid(column(bag, topic, key, j))
+
+    def done(topic: str) -> None:
+        if consume:
+            bag.fields.pop(topic, None)
+
+    road = grid(sp_name, "position", 0)
+    done(sp_name)
+    acc = places[acc_name].grid(accel_z(bag))
+    saturated = {"accel": places[acc_name].grid(bag.fields[acc_name]["cov0"]) == -1.0}
+    done(acc_name)
+    wire, rod = grid(disp_name, "position", 0), grid(disp_name, "position", 1)
+    saturated |= {"wire": grid(disp_name, "effort", 0) > 0.5}
+    saturated |= {"rod": grid(disp_name, "effort", 1) > 0.5}
+    if consume:
+        bag.fields.clear()
     win = analysis_window(m_in, n_run, fs, settle_s)
     played = np.flatnonzero(places[sp_name].present)
     stop = min(
@@ -162,7 +202,7 @@ def from_bag(bag: BagLike, settle_s: float = SETTLE_S) -> RecordedRun:
     ):
         require_window(bag.path, name, topic, arr, places[topic], win, findings)
     m = from_sensors(acc, wire, rod, fs, kt, ct, win)
-    return RecordedRun(fs, win, m, acc, wire, rod, road, clock, places, findings)
+    return RecordedRun(fs, win, m, acc, wire, rod, road, clock, places, findings, saturated)
 
 
 def require_window(

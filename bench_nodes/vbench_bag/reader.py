@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import struct
+from collections.abc import Collection, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -41,9 +42,13 @@ from vbench_core import contract
 
 MSG_PREFIX = 1 + 8 + 2 + 4 + 8 + 8  # opcode, length, channel id, sequence, log, publish time
 STREAMS = contract.STREAMS  # the four sample streams, setpoint first
-BATCH_BYTES = 64 << 20
+BATCH_BYTES = 16 << 20
 """Decompressed chunk records decoded at a time (bytes): a bag's memory is its decoded
 streams plus one such batch, however long the recording."""
+
+ACCEL_Z = "accel_z"
+"""A field that ``load(keep=...)`` may ask of the IMU instead of ``accel``: its z column alone
+(m/s^2; the sprung mass's vertical acceleration), a third of the memory."""
 
 Decoded = tuple[np.ndarray, dict[str, np.ndarray]]
 """One piece of a stream: its stamps (ns) and its fields, one row per message."""
@@ -107,11 +112,17 @@ def require_constants(bag: Bag) -> None:
         )
 
 
-def load(path: str | Path) -> Bag:
+def load(path: str | Path, keep: Mapping[str, Collection[str]] | None = None) -> Bag:
     """Load a bag (folder or .mcap): a vbench recording, or any rosbag2 MCAP bag with the
     contract streams (uncompressed, zstd or lz4 chunks, CRCs computed or 0, one file or
     several, message indexes or none). The run info is the ``vbench.run`` record, else
     ``metadata.yaml``'s custom data.
+
+    Args:
+        path: the bag folder or file.
+        keep: per topic, the fields to keep (the rest are dropped as each batch is decoded:
+            a long recording's memory is what the caller uses; :data:`ACCEL_Z` may stand for
+            the IMU's ``accel``); None keeps every field.
 
     Raises:
         BagReadError: not found, not MCAP, truncated (suggesting ``vbench bag recover``),
@@ -121,14 +132,15 @@ def load(path: str | Path) -> Bag:
     """
     paths = mcap_paths(Path(path))
     p = paths[0]
-    pieces: dict[str, list[Decoded]] = {t.name: [] for t in STREAMS}
+    counts = _message_counts(paths)
+    sinks = {
+        t.name: _Stream(counts.get(t.name), None if keep is None else keep.get(t.name, ()))
+        for t in STREAMS
+    }
     run: dict[str, str] = {}
     try:
         for f in paths:
-            got, r = _load_file(f)
-            run = r or run
-            for name, decoded in got.items():
-                pieces[name] += decoded
+            run = _load_file(f, sinks) or run
     except cdr.CdrError as exc:
         raise BagReadError(f"'{p}': a message does not decode ({exc})") from None
     if not run:
@@ -136,15 +148,98 @@ def load(path: str | Path) -> Bag:
     stamps: dict[str, np.ndarray] = {}
     fields: dict[str, dict[str, np.ndarray]] = {}
     for t in STREAMS:
-        decoded = pieces.pop(t.name) or [_empty(t is contract.ACCELEROMETER)]
-        st = np.concatenate([d[0] for d in decoded])
-        fl = {k: _concat([d[1][k] for d in decoded]) for k in decoded[0][1]}
-        del decoded
+        st, fl = sinks.pop(t.name).result(t is contract.ACCELEROMETER)
         if st.size > 1 and np.any(st[1:] < st[:-1]):  # else in order: no sorted copy
             order = np.argsort(st, kind="stable")
             st, fl = st[order], {k: v[order] for k, v in fl.items()}
         stamps[t.name], fields[t.name] = st, fl
     return Bag(p, run, stamps, fields)
+
+
+def _message_counts(paths: list[Path]) -> dict[str, int]:
+    """Per contract topic, its messages over the bag's files by their summaries' statistics:
+    the size to decode into (a hint: empty where a file's summary or statistics is missing
+    or does not read; :func:`_load_file` checks the files)."""
+    from mcap.exceptions import McapError
+    from mcap.reader import make_reader
+
+    total: dict[str, int] = {}
+    try:
+        for f in paths:
+            with open(f, "rb") as fh:
+                summary = make_reader(fh).get_summary()
+            if summary is None or summary.statistics is None:
+                return {}
+            got = summary.statistics.channel_message_counts
+            for c in summary.channels.values():
+                total[c.topic] = total.get(c.topic, 0) + int(got.get(c.id, 0))
+    except (McapError, OSError, struct.error, EOFError, ValueError, KeyError):
+        return {}
+    return total
+
+
+class _Stream:
+    """A stream's decoded pieces, copied as they come into arrays of the size its summaries
+    give (so that the whole is never held twice, as a concatenation would); pieces that do
+    not fit (a wrong count, a change of array width) are kept aside and joined at the end."""
+
+    def __init__(self, capacity: int | None, keep: Collection[str] | None):
+        self.capacity, self.keep = capacity or 0, keep
+        self.stamps: np.ndarray | None = None
+        self.fields: dict[str, np.ndarray] = {}
+        self.filled = 0
+        self.aside: list[Decoded] = []
+
+    def add(self, piece: Decoded) -> None:
+        """Take one decoded piece (in the stream's order), dropping the fields not kept."""
+        st, fl = self._kept(piece)
+        if not self.aside and self.stamps is None and st.size <= self.capacity:
+            self.stamps = np.empty(self.capacity, dtype=st.dtype)
+            self.fields = {
+                k: np.empty((self.capacity, *v.shape[1:]), dtype=v.dtype) for k, v in fl.items()
+            }
+        end = self.filled + st.size
+        fits = (
+            not self.aside
+            and self.stamps is not None
+            and end <= self.capacity
+            and fl.keys() == self.fields.keys()
+            and all(v.shape[1:] == self.fields[k].shape[1:] for k, v in fl.items())
+        )
+        if fits:
+            assert self.stamps is not None
+            self.stamps[self.filled : end] = st
+            for k, v in fl.items():
+                self.fields[k][self.filled : end] = v
+            self.filled = end
+            return
+        if not self.aside and self.filled:  # what was copied so far goes first
+            self.aside.append(self._head())
+        self.stamps, self.fields = None, {}
+        self.aside.append((st, fl))
+
+    def _kept(self, piece: Decoded) -> Decoded:
+        st, fl = piece
+        if self.keep is None:
+            return st, fl
+        if ACCEL_Z in self.keep and "accel" in fl:
+            fl = {**fl, ACCEL_Z: fl["accel"][:, 2]}
+        return st, {k: v for k, v in fl.items() if k in self.keep}
+
+    def _head(self) -> Decoded:
+        assert self.stamps is not None
+        n = self.filled
+        return self.stamps[:n], {k: v[:n] for k, v in self.fields.items()}
+
+    def result(self, imu: bool) -> Decoded:
+        """The stream's stamps (ns) and kept fields, one row per message."""
+        if not self.aside:
+            return self._head() if self.stamps is not None else self._kept(_empty(imu))
+        pieces, self.aside = self.aside, []
+        keys = [k for k in pieces[0][1] if all(k in d[1] for d in pieces)]
+        return np.concatenate([d[0] for d in pieces]), {
+            k: _concat([d[1][k] for d in pieces]) for k in keys
+        }
 
 
 def _concat(arrays: list[np.ndarray]) -> np.ndarray:
@@ -171,9 +266,9 @@ def _custom_data(path: Path) -> dict[str, str]:
     return {str(k): str(v) for k, v in cd.items()} if isinstance(cd, dict) else {}
 
 
-def _load_file(p: Path) -> tuple[dict[str, list[Decoded]], dict[str, str]]:
-    """One MCAP file's contract streams (decoded, in pieces of :data:`BATCH_BYTES`) and its
-    ``vbench.run``."""
+def _load_file(p: Path, sinks: dict[str, _Stream]) -> dict[str, str]:
+    """One MCAP file's contract streams, decoded in pieces of :data:`BATCH_BYTES` into
+    ``sinks`` (per topic); returns its ``vbench.run``."""
     from mcap.exceptions import McapError
     from mcap.reader import make_reader
 
@@ -209,8 +304,11 @@ def _load_file(p: Path) -> tuple[dict[str, list[Decoded]], dict[str, str]]:
                 summary.statistics.channel_message_counts.values() if summary.statistics else [1]
             ):
                 raise BagReadError(f"'{p}' has no chunk index (an unchunked MCAP): not supported")
-            groups = _gather(
-                fh, summary, {ids[t.name]: t is contract.ACCELEROMETER for t in STREAMS}
+            _gather(
+                fh,
+                summary,
+                {ids[t.name]: t is contract.ACCELEROMETER for t in STREAMS},
+                {ids[t.name]: sinks[t.name] for t in STREAMS},
             )
     except BagReadError:
         raise
@@ -219,15 +317,14 @@ def _load_file(p: Path) -> tuple[dict[str, list[Decoded]], dict[str, str]]:
             f"'{p}' is corrupted or truncated ({exc or type(exc).__name__}); "
             "run 'vbench bag recover'"
         ) from None
-    return {t.name: groups.get(ids[t.name], []) for t in STREAMS}, run
+    return run
 
 
-def _gather(fh: Any, summary: Any, wanted: dict[int, bool]) -> dict[int, list[Decoded]]:
-    """Per wanted channel (id: whether it is the IMU), its messages decoded: chunks are
-    decompressed into a buffer of up to :data:`BATCH_BYTES`, each channel is gathered from it
-    in one numpy operation (:func:`_channel_data`) and decoded, and the buffer is dropped, so
-    memory holds the decoded streams and one batch, not the whole file."""
-    out: dict[int, list[Decoded]] = {c: [] for c in wanted}
+def _gather(fh: Any, summary: Any, wanted: dict[int, bool], out: dict[int, _Stream]) -> None:
+    """Per wanted channel (id: whether it is the IMU), its messages decoded into ``out``:
+    chunks are decompressed into a buffer of up to :data:`BATCH_BYTES`, each channel is
+    gathered from it in one numpy operation (:func:`_channel_data`) and decoded, and the buffer
+    is dropped, so memory holds the decoded streams and one batch, not the whole file."""
     pieces: list[bytes] = []
     offsets: dict[int, list[np.ndarray]] = {c: [] for c in wanted}
     ends: dict[int, list[np.ndarray]] = {c: [] for c in wanted}  # each message's chunk end
@@ -249,7 +346,7 @@ def _gather(fh: Any, summary: Any, wanted: dict[int, bool]) -> dict[int, list[De
                 c,
             )
             if parts:
-                out[c].append(_decode(parts, wanted[c]))
+                out[c].add(_decode(parts, wanted[c]))
             o.clear()
             begins[c].clear()
             ends[c].clear()
@@ -281,7 +378,6 @@ def _gather(fh: Any, summary: Any, wanted: dict[int, bool]) -> dict[int, list[De
             decode_batch()
             base = 0
     decode_batch()
-    return out
 
 
 def _chunk_records(rec: bytes, ci: Any) -> bytes:

@@ -6,11 +6,12 @@ Every error a user can cause prints one line on stderr and exits with code 2.
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 import sys
+from collections.abc import Sequence
 from typing import NoReturn
 
-from vbench_cli import bench, compare, drive, optimise, replay, road, run, simulate, view
 from vbench_core import run_metadata
 from vbench_core.errors import VbenchError
 from vbench_core.exitcodes import EXIT_BAD_INPUT, EXIT_BROKEN_PIPE, EXIT_INTERRUPTED
@@ -24,8 +25,14 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The full parser with every subcommand."""
+COMMANDS = ("road", "simulate", "run", "compare", "optimise", "view", "replay", "drive", "bench")
+"""The subcommands, in the order of ``vbench --help``: each a module ``vbench_cli.<name>``
+with a ``register(sub)``."""
+
+
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The parser: with every subcommand, or, when ``argv`` starts with one, with that one
+    alone (so that a command imports only what it uses: memory, start time)."""
     parser = OneLineParser(
         prog="vbench", description="vbench: quarter-car suspension test bench on ROS 2 Jazzy"
     )
@@ -34,22 +41,16 @@ def build_parser() -> argparse.ArgumentParser:
         "--version", action="version", version=f"vbench {run_metadata.git_describe()}"
     )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
-    road.register(sub)
-    simulate.register(sub)
-    run.register(sub)
-    compare.register(sub)
-    optimise.register(sub)
-    view.register(sub)
-    replay.register(sub)
-    drive.register(sub)
-    bench.register(sub)
+    first = argv[0] if argv else None
+    for name in (first,) if first in COMMANDS else COMMANDS:
+        importlib.import_module(f"vbench_cli.{name}").register(sub)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit code."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    argv = sys.argv[1:] if argv is None else argv
+    args = build_parser(argv).parse_args(argv)
     try:
         rc = int(args.func(args) or 0)
         sys.stdout.flush()  # a reader that went away shows here, not in Python's exit

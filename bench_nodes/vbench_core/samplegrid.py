@@ -52,10 +52,24 @@ Findings = dict[str, dict[str, int]]
 """Per topic, counts of messages by kind (keys of :data:`KINDS`; only nonzero counts)."""
 
 
-def _on_clock(d_ns: np.ndarray, fs_hz: int) -> tuple[np.ndarray, np.ndarray]:
-    """(nearest sample index, whether the offset is within ``TOLERANCE_NS`` of its stamp)."""
-    k = nearest_index(d_ns, fs_hz)
-    return k, np.abs(d_ns - offset_ns(k, fs_hz)) <= TOLERANCE_NS
+BLOCK = 1 << 20
+"""Messages placed at a time: the work arrays of a long stream stay small (memory)."""
+
+
+def _on_clock(s_ns: np.ndarray, t0_ns: int, fs_hz: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per stamp ``s_ns`` (ns), the nearest sample index of the clock from ``t0_ns``, and
+    whether its offset is within ``TOLERANCE_NS`` of that sample's stamp; computed
+    :data:`BLOCK` stamps at a time (memory). Indices are int32, those beyond its range clipped
+    to it (such a stamp is outside any grid: ``SampleClock.n < 2**31``)."""
+    k = np.empty(s_ns.size, dtype=np.int32)
+    on = np.empty(s_ns.size, dtype=bool)
+    lim = np.iinfo(np.int32)
+    for a in range(0, s_ns.size, BLOCK):
+        d = s_ns[a : a + BLOCK] - np.int64(t0_ns)
+        kb = nearest_index(d, fs_hz)
+        on[a : a + BLOCK] = np.abs(d - offset_ns(kb, fs_hz)) <= TOLERANCE_NS
+        k[a : a + BLOCK] = np.clip(kb, lim.min, lim.max)
+    return k, on
 
 
 @dataclass(frozen=True)
@@ -72,6 +86,21 @@ class SampleClock:
         return max(self.n, round(AROUND_S * self.fs_hz))
 
 
+def _residual(
+    s_ns: np.ndarray, t0_ns: int, k: np.ndarray, sel: np.ndarray, fs_hz: int
+) -> np.ndarray:
+    """``s_ns - t0_ns - offset_ns(k)`` (ns) where ``sel``, :data:`BLOCK` stamps at a time: at
+    most half a sample from the nearest, so int32 (fs >= 1 Hz)."""
+    out = np.empty(int(np.count_nonzero(sel)), dtype=np.int32)
+    at = 0
+    for a in range(0, s_ns.size, BLOCK):
+        m = sel[a : a + BLOCK]
+        r = s_ns[a : a + BLOCK][m] - np.int64(t0_ns) - offset_ns(k[a : a + BLOCK][m], fs_hz)
+        out[at : at + r.size] = r
+        at += r.size
+    return out
+
+
 def find_origin(stamps_ns: np.ndarray, fs_hz: int, n: int) -> int:
     """The stamp of the road's sample 0 (ns) among the setpoint stamps ``stamps_ns``.
 
@@ -86,20 +115,34 @@ def find_origin(stamps_ns: np.ndarray, fs_hz: int, n: int) -> int:
     """
     if fs_hz <= 0 or n < 1:
         raise ValueError(f"a sample clock needs fs > 0 and n >= 1, got {fs_hz} Hz, {n}")
-    u = np.unique(np.asarray(stamps_ns, dtype=np.int64))
+    u = np.asarray(stamps_ns, dtype=np.int64)
+    if u.size > 1 and not np.all(u[1:] > u[:-1]):  # else unique already: no sorted copy
+        u = np.unique(u)
     if u.size == 0:
         raise ValueError("no setpoint stamps")
     span = int(offset_ns(np.array([n - 1]), fs_hz)[0]) + TOLERANCE_NS
-    ends = np.searchsorted(u, u + span, side="right")
-    first = int(np.argmax(ends - np.arange(u.size)))
+
+    def end(i: int) -> int:  # one past the last stamp within the span from stamp i
+        return int(np.searchsorted(u, u[i] + span, side="right"))
+
+    first, most = 0, -1
+    for a in range(0, u.size, BLOCK):  # the densest span's first stamp (the first of ties)
+        held = np.searchsorted(u, u[a : a + BLOCK] + span, side="right") - np.arange(
+            a, min(a + BLOCK, u.size)
+        )
+        i = int(np.argmax(held))
+        if held[i] > most:
+            first, most = a + i, int(held[i])
     best, best_score = int(u[first]), -1
-    for i in range(first, min(first + CANDIDATES, ends[first])):
-        span_i = u[i : ends[i]]  # the n samples from candidate i on
-        k, ok = _on_clock(span_i - u[i], fs_hz)
-        score = int(np.count_nonzero(ok & (k < n)))
+    for i in range(first, min(first + CANDIDATES, end(first))):
+        stop = end(i)  # u[i:stop]: the n samples from candidate i on
+        score = 0
+        for a in range(i, stop, BLOCK):
+            k, ok = _on_clock(u[a : min(a + BLOCK, stop)], int(u[i]), fs_hz)
+            score += int(np.count_nonzero(ok & (k < n)))
         if score >= best_score:
             best, best_score = int(u[i]), score
-        if score == span_i.size and i == first:
+        if score == stop - i and i == first:
             break  # every stamp of the densest span is on its first one's clock
     return best
 
@@ -148,21 +191,27 @@ def place(stamps_ns: np.ndarray, clock: SampleClock, own: bool) -> Placement:
             outside the run is its own; else a bench stream, with its own constant phase and
             samples before and after the run.
     """
+    if not 0 <= clock.n < 2**31 or clock.fs_hz < 1:
+        raise ValueError(f"a sample grid needs 0 <= n < 2**31 and fs >= 1 Hz, got {clock}")
     s = np.asarray(stamps_ns, dtype=np.int64)
-    d = s - np.int64(clock.t0_ns)
-    k, on = _on_clock(d, clock.fs_hz)
+    k, on = _on_clock(s, clock.t0_ns, clock.fs_hz)
     margin = 0 if own else clock.around
     near = (k >= -margin) & (k < clock.n + margin)
     if not own and np.any(near):  # the stream's own phase (ns), its median off the grid
-        phase = int(np.median(d[near] - offset_ns(k[near], clock.fs_hz)))
+        off_grid = _residual(s, clock.t0_ns, k, near, clock.fs_hz)
+        phase = int(np.median(off_grid, overwrite_input=True))
+        del off_grid
         if phase:
-            d = d - phase
-            k, on = _on_clock(d, clock.fs_hz)
+            del k, on
+            k, on = _on_clock(s, clock.t0_ns + phase, clock.fs_hz)
             near = (k >= -margin) & (k < clock.n + margin)
     off = near & ~on
     inside = near & on & (k >= 0) & (k < clock.n)
-    slots, count = np.unique(k[inside], return_counts=True)
-    dup = inside & np.isin(k, slots[count > 1])
+    at = k[inside]
+    dup = np.zeros_like(inside)  # two or more messages on one sample: none of them is placed
+    if at.size > 1 and not np.all(at[1:] > at[:-1]):  # else on distinct samples
+        dup[inside] = np.bincount(at, minlength=clock.n)[at] > 1
+    del at
     ok = inside & ~dup
     counts = {
         "outside": int(np.count_nonzero(~near)),
@@ -170,7 +219,8 @@ def place(stamps_ns: np.ndarray, clock: SampleClock, own: bool) -> Placement:
         "duplicate": int(np.count_nonzero(dup)),
     }
     around = near & on & ~inside  # none for the road's own stream (no margin)
-    return Placement(clock.n, np.where(ok, k, -1), around, {a: b for a, b in counts.items() if b})
+    k[~ok] = -1
+    return Placement(clock.n, k, around, {a: b for a, b in counts.items() if b})
 
 
 def describe(findings: Findings) -> str:

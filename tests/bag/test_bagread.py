@@ -183,3 +183,42 @@ def test_shapes_that_change_between_batches_are_nan_padded_as_in_one(
             np.testing.assert_array_equal(parts.fields[t.name][k], v)
     pos = parts.fields[contract.DISPLACEMENT.name]["position"]
     assert pos.shape == (60, 2) and np.isnan(pos[:20, 1]).all() and pos[59, 1] == 0.2
+
+
+@pytest.mark.parametrize("hint", ["exact", "short", "long", "none"])
+def test_a_wrong_message_count_still_reads_every_message(
+    hint: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The summaries' counts only size the arrays: too few (the rest kept aside and joined),
+    too many (trimmed) or none (joined), batch by batch, the same bag as rosbags reads."""
+    real = reader._message_counts
+    shift = {"exact": 0, "short": -7, "long": 5}.get(hint)
+    monkeypatch.setattr(
+        reader,
+        "_message_counts",
+        lambda paths: {} if shift is None else {t: n + shift for t, n in real(paths).items()},
+    )
+    monkeypatch.setattr(reader, "BATCH_BYTES", 1)
+    ours, ref = _ours(load(REF / "hp_original")), _rosbags(REF / "hp_original")
+    for t in STREAMS:
+        np.testing.assert_array_equal(ours[t.name][0], ref[t.name][0])
+        np.testing.assert_array_equal(ours[t.name][1], ref[t.name][1])
+
+
+def test_kept_fields_are_those_of_the_whole_load(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``keep`` drops the other fields, and ``accel_z`` is the IMU's z column alone."""
+    whole = load(REF / "air_spring")
+    acc, disp = contract.ACCELEROMETER.name, contract.DISPLACEMENT.name
+    keep = {acc: (reader.ACCEL_Z, "cov0"), disp: ("effort",)}
+    monkeypatch.setattr(reader, "BATCH_BYTES", 1)
+    lean = load(REF / "air_spring", keep)
+    for t in STREAMS:
+        np.testing.assert_array_equal(lean.stamps[t.name], whole.stamps[t.name])
+    assert set(lean.fields[acc]) == {reader.ACCEL_Z, "cov0"}
+    np.testing.assert_array_equal(
+        lean.fields[acc][reader.ACCEL_Z], whole.fields[acc]["accel"][:, 2]
+    )
+    np.testing.assert_array_equal(lean.fields[acc]["cov0"], whole.fields[acc]["cov0"])
+    assert set(lean.fields[disp]) == {"effort"}
+    np.testing.assert_array_equal(lean.fields[disp]["effort"], whole.fields[disp]["effort"])
+    assert lean.fields[contract.ACTUATOR_SETPOINT.name] == {}

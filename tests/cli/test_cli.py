@@ -304,3 +304,24 @@ def test_road_check_warns_of_a_record_shorter_than_the_longest_wavelength() -> N
     )
     assert full["sigma_band_m"] == pytest.approx(full["sigma_iso_m"], rel=1e-9)
     assert not any("longest wavelength" in w for w in full["warnings"])
+
+
+def test_a_command_imports_only_its_own_module() -> None:
+    """``vbench compare`` registers compare alone: it does not load ROS (start time, memory);
+    ``vbench --help`` still lists every command."""
+    import sys
+
+    code = (
+        "import sys\nfrom vbench_cli.main import main\n"
+        "try:\n    main(['compare', '--help'])\nexcept SystemExit:\n    pass\n"
+        "print(sorted(m for m in ('rclpy', 'vbench_cli.run', 'vbench_cli.drive') "
+        "if m in sys.modules))"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert r.stdout.strip().splitlines()[-1] == "[]"
+    from vbench_cli.main import COMMANDS, build_parser
+
+    listed = build_parser().format_help()
+    assert all(c in listed for c in COMMANDS)
+    only = build_parser(["compare", "a.mcap"])
+    assert only.parse_args(["compare", "a.mcap"]).command == "compare"
