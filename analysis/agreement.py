@@ -15,7 +15,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from analysis.recorded import from_bag
+from analysis.recorded import FIELDS_READ, from_bag
 from vbench_bag.folders import expand
 from vbench_bag.reader import load
 from vbench_core.errors import VbenchError
@@ -33,9 +33,11 @@ def truth(bag_path: Path) -> tuple[str, dict[str, float], dict[str, float], Find
     """(suspension, bag indicators, simulated true indicators, the bag's messages left off its
     sample grid) for one bag."""
 
-    bag = load(bag_path)
+    bag = load(bag_path, FIELDS_READ)
     run = bag.run
-    rec = from_bag(bag)
+    rec = from_bag(bag, consume=True)
+    measured, findings = rec.metrics.as_dict(), rec.findings
+    del rec  # the run's grids: the simulation below has the memory
     fs = int(run["fs_hz"])
     spec = make_spec(
         road_class=run["road_class"] or None,
@@ -57,7 +59,7 @@ def truth(bag_path: Path) -> tuple[str, dict[str, float], dict[str, float], Find
     win = analysis_window(m_in, prof.n_samples, fs)
     spring = spring_tyre_load(veh.tyre_stiffness_n_per_m, r.tyre_deflection_m)
     true = from_states(r.a_s, r.deflection_m, r.f_tyre_n, win, spring)
-    return run["suspension"], rec.metrics.as_dict(), true.as_dict(), rec.findings
+    return run["suspension"], measured, true.as_dict(), findings
 
 
 def main(argv: list[str] | None = None) -> int:

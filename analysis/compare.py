@@ -29,10 +29,10 @@ from typing import Any
 
 import numpy as np
 
-from analysis.recorded import RecordedRun, from_bag, require_window
+from analysis.recorded import FIELDS_READ, RecordedRun, from_bag, require_window
 from analysis.spectra import psd, transmissibility
 from analysis.weighting import wk_weighted
-from vbench_bag.reader import ACCEL_Z, BagReadError, load, recovery_note, require_constants
+from vbench_bag.reader import BagReadError, load, recovery_note, require_constants
 from vbench_core import contract, iso8608
 from vbench_core.errors import VbenchError
 from vbench_core.indicators import crest_factor, peak, rms, saturation_share, tyre_load_from_rod
@@ -69,14 +69,6 @@ METRICS: tuple[Metric, ...] = (
 HEADLINE = ("rms_accel", "rms_deflection", "rms_tyre_load")
 
 
-LOADED = {
-    contract.ACTUATOR_SETPOINT.name: ("position",),
-    contract.ACTUATOR_FEEDBACK.name: ("position",),
-    contract.ACCELEROMETER.name: (ACCEL_Z, "cov0"),
-    contract.DISPLACEMENT.name: ("position", "effort"),
-}
-"""The fields a comparison reads of each stream (the rest are not loaded)."""
-
 SERIES_S = 10.0
 """Time histories kept per run (s from the window's start): the report's span; a run's
 memory does not grow with its length beyond it."""
@@ -106,7 +98,7 @@ class RunSummary:
 
 def summarise(path: str | Path, seg_s: float = 20.0) -> RunSummary:
     """Load one bag and compute its indicators, spectra and road fit."""
-    bag = load(path, LOADED)
+    bag = load(path, FIELDS_READ)
     require_constants(bag)
     run, bag_path, recovered = bag.run, bag.path, recovery_note(bag)
     rec = from_bag(bag, consume=True)  # the run's messages: from here on, its grids

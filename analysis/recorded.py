@@ -29,6 +29,15 @@ from vbench_core.samplegrid import (
 )
 from vbench_core.sampletime import NS
 
+FIELDS_READ = {
+    contract.ACTUATOR_SETPOINT.name: ("position",),
+    contract.ACTUATOR_FEEDBACK.name: ("position",),
+    contract.ACCELEROMETER.name: (ACCEL_Z, "cov0"),
+    contract.DISPLACEMENT.name: ("position", "effort"),
+}
+"""The fields :func:`from_bag` reads of each stream: ``load(path, FIELDS_READ)`` loads no
+other (memory)."""
+
 
 @dataclass(frozen=True)
 class RecordedRun:

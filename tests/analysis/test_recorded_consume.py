@@ -5,8 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from analysis.compare import LOADED
-from analysis.recorded import from_bag
+from analysis.recorded import FIELDS_READ, from_bag
 from tests.conftest import REPO
 from vbench_bag.reader import load
 
@@ -14,7 +13,7 @@ from vbench_bag.reader import load
 def test_a_consumed_lean_bag_gives_the_same_run() -> None:
     path = REPO / "bags" / "reference" / "hp_original"
     whole = from_bag(load(path))
-    bag = load(path, LOADED)
+    bag = load(path, FIELDS_READ)
     lean = from_bag(bag, consume=True)
     assert bag.stamps == {} and bag.fields == {}
     assert lean.window == whole.window and lean.metrics == whole.metrics
