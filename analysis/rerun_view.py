@@ -64,14 +64,14 @@ import sys
 import tempfile
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from analysis import spectra
-from analysis.recorded import column, from_bag, require_window
+from analysis.recorded import FIELDS_READ, accel_z, column, from_bag, require_window
 from vbench_bag.reader import Bag, load, recovery_note
 from vbench_core import contract
 from vbench_core.errors import VbenchError
@@ -149,6 +149,12 @@ class RunView:
     findings: Findings = field(default_factory=dict)  # left off the grid (samplegrid)
 
 
+@dataclass(frozen=True)
+class _Named:
+    path: Path
+    run: dict[str, str]
+
+
 def welch_segment(n: int) -> int:
     """Welch segment length (samples) for a record of ``n`` samples."""
     if n < 16:
@@ -190,13 +196,23 @@ def _safe(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", name).strip("_") or "run"
 
 
-def run_names(bags: Sequence[Bag], name_by: str = "suspension") -> list[str]:
+class Named(Protocol):
+    """What :func:`run_names` reads of a bag: its path and its run metadata."""
+
+    @property
+    def path(self) -> Path: ...
+
+    @property
+    def run(self) -> dict[str, str]: ...
+
+
+def run_names(bags: Sequence[Named], name_by: str = "suspension") -> list[str]:
     """Entity-path names of the runs: ``name_by`` (a metadata key, or ``bag`` for the folder),
     then ``_seed<seed>`` where names clash, then ``_2``, ``_3``, ... where they still do."""
     if name_by not in NAME_BY:
         raise ValueError(f"name_by must be one of {NAME_BY}, got {name_by!r}")
 
-    def base(b: Bag) -> str:
+    def base(b: Named) -> str:
         if name_by == "bag":
             folder = b.path.parent if b.path.suffix == ".mcap" else b.path
             return _safe(folder.name)
@@ -249,7 +265,7 @@ def prepare(bag: Bag, name: str) -> RunView:
     acc_name, d_name = contract.ACCELEROMETER.name, contract.DISPLACEMENT.name
     sp_t, _, (road,) = own(sp_name, column(bag, sp_name, "position", 0))
     fb_t, _, (actuator,) = own(fb_name, column(bag, fb_name, "position", 0))
-    acc_t, _, (accel,) = own(acc_name, column(bag, acc_name, "accel", 2))
+    acc_t, _, (accel,) = own(acc_name, accel_z(bag))
     d_t, d_win, (wire, rod) = own(d_name, *(column(bag, d_name, "position", j) for j in (0, 1)))
     wire = wire - np.mean(wire[d_win])
     load = tyre_load_from_rod(rod, fs, kt, ct)
@@ -518,12 +534,18 @@ def view(
         ViewerError: no viewer can be started, or ``save`` cannot be written.
     """
 
-    loaded = [load(p) for p in bags]
-    for b in loaded:
+    if name_by not in NAME_BY:
+        raise ValueError(f"name_by must be one of {NAME_BY}, got {name_by!r}")
+    runs: list[RunView] = []
+    for p in bags:  # one bag in memory at a time, with only the fields the view reads
+        b = load(p, FIELDS_READ)
         note = recovery_note(b)
         if note:
             print(note, file=sys.stderr)
-    runs = [prepare(b, n) for b, n in zip(loaded, run_names(loaded, name_by), strict=True)]
+        runs.append(prepare(b, ""))
+        del b
+    named = [_Named(r.bag_path, r.run) for r in runs]
+    runs = [replace(r, name=n) for r, n in zip(runs, run_names(named, name_by), strict=True)]
     n = decimate if decimate is not None else default_decimate(runs, save is not None)
     if save is not None:
         if save.exists() and not force:

@@ -286,3 +286,23 @@ def test_the_viewer_listens_on_localhost_only_unless_asked() -> None:
                 os.killpg(proc.pid, signal.SIGKILL)
                 proc.wait(timeout=10)
     assert rerun_view.VIEWER_BIND == "127.0.0.1"  # what `vbench run --rerun` and `view` use
+
+
+def test_a_lean_load_views_the_same_run() -> None:
+    """`view` loads only the fields it reads (FIELDS_READ): the same series and spectra, bit
+    for bit, as from the whole bag."""
+    from analysis.recorded import FIELDS_READ
+
+    path = REPO / "bags" / "reference" / "hp_original"
+    whole, lean = (
+        rerun_view.prepare(load(path), "a"),
+        rerun_view.prepare(load(path, FIELDS_READ), "a"),
+    )
+    assert lean.metrics == whole.metrics and lean.findings == whole.findings
+    assert lean.series.keys() == whole.series.keys()
+    for leaf, (t, v) in whole.series.items():
+        np.testing.assert_array_equal(lean.series[leaf][0], t)
+        np.testing.assert_array_equal(lean.series[leaf][1], v)
+    for leaf, s in whole.spectra.items():
+        np.testing.assert_array_equal(lean.spectra[leaf].freq_hz, s.freq_hz)
+        np.testing.assert_array_equal(lean.spectra[leaf].value, s.value)
