@@ -235,10 +235,11 @@ def run_names(bags: Sequence[Named], name_by: str = "suspension") -> list[str]:
     return out
 
 
-def prepare(bag: Bag, name: str) -> RunView:
+def prepare(bag: Bag, name: str, consume: bool = False) -> RunView:
     """Everything ``vbench view`` logs for one bag: the time series hold the run's own
     messages (placed on its sample grid, or a bench stream's before and after the run) with
-    finite values; what was left off the grid is on the info page.
+    finite values; what was left off the grid is on the info page. With ``consume``, each
+    stream's messages are dropped from ``bag`` once its series is made (memory).
 
     Raises:
         BagReadError: the bag lacks run metadata or samples in its analysis window.
@@ -255,11 +256,14 @@ def prepare(bag: Bag, name: str) -> RunView:
         p = rec.placements[topic]
         keep = (p.placed | p.around) & np.all(np.isfinite(np.stack(values, axis=1)), axis=1)
         k = p.k[keep]
-        return (
+        out = (
             bag.stamps[topic][keep] - t0,
             (k >= win.start) & (k < win.stop),
             [v[keep] for v in values],
         )
+        if consume:
+            del bag.stamps[topic], bag.fields[topic]
+        return out
 
     sp_name, fb_name = contract.ACTUATOR_SETPOINT.name, contract.ACTUATOR_FEEDBACK.name
     acc_name, d_name = contract.ACCELEROMETER.name, contract.DISPLACEMENT.name
@@ -542,7 +546,7 @@ def view(
         note = recovery_note(b)
         if note:
             print(note, file=sys.stderr)
-        runs.append(prepare(b, ""))
+        runs.append(prepare(b, "", consume=True))
         del b
     named = [_Named(r.bag_path, r.run) for r in runs]
     runs = [replace(r, name=n) for r, n in zip(runs, run_names(named, name_by), strict=True)]

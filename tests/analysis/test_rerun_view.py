@@ -289,14 +289,14 @@ def test_the_viewer_listens_on_localhost_only_unless_asked() -> None:
 
 
 def test_a_lean_load_views_the_same_run() -> None:
-    """`view` loads only the fields it reads (FIELDS_READ): the same series and spectra, bit
-    for bit, as from the whole bag."""
+    """`view` loads only the fields it reads (FIELDS_READ) and drops each stream once its
+    series is made: the same series and spectra, bit for bit, as from the whole bag kept."""
     from analysis.recorded import FIELDS_READ
 
     path = REPO / "bags" / "reference" / "hp_original"
     whole, lean = (
         rerun_view.prepare(load(path), "a"),
-        rerun_view.prepare(load(path, FIELDS_READ), "a"),
+        rerun_view.prepare(load(path, FIELDS_READ), "a", consume=True),
     )
     assert lean.metrics == whole.metrics and lean.findings == whole.findings
     assert lean.series.keys() == whole.series.keys()
