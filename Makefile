@@ -72,9 +72,10 @@ TEST_WORKERS ?= 2
 test: lint
 	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadgroup --durations=15
 
-# for iteration: everything but the tests marked slow (CI runs `make test`, all of them)
+# for iteration: the pure floors, without the tests that start ROS processes or are slow
+# (CI runs `make test`, all of them)
 test-fast: lint
-	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadgroup -m "not slow"
+	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadgroup -m "not slow and not ros" --durations=10
 
 bench: $(STAMP)
 	$(PY) tests/bench/bench_road.py

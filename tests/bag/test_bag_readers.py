@@ -90,7 +90,7 @@ def fresh_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out / "fresh"
 
 
-@pytest.fixture(params=[*RUNS, "fresh"])
+@pytest.fixture(params=[*RUNS, pytest.param("fresh", marks=pytest.mark.ros)])
 def bag(request: pytest.FixtureRequest) -> Path:
     if request.param == "fresh":
         return request.getfixturevalue("fresh_bag")
@@ -426,6 +426,7 @@ def test_rerun_checks_a_topic_not_a_channel(tmp_path: Path) -> None:
     assert verdicts == {"one": {"PROBLEM"}, "channels": {"PROBLEM"}, "topics": {"ok"}}
 
 
+@pytest.mark.ros
 def test_fresh_bag_times_are_the_middlewares(fresh_bag: Path) -> None:
     """Log time = receive time and publish time = send time: the gap is the DDS latency, and
     the header keeps the sample clock (here accelerated, so it runs ahead of real time)."""
