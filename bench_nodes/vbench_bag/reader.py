@@ -18,7 +18,8 @@ from __future__ import annotations
 
 import json
 import struct
-from collections.abc import Collection, Mapping
+from collections.abc import Collection, Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -132,19 +133,18 @@ def load(path: str | Path, keep: Mapping[str, Collection[str]] | None = None) ->
     """
     paths = mcap_paths(Path(path))
     p = paths[0]
-    counts = _message_counts(paths)
+    files = [_open_file(f) for f in paths]  # every file checked before any is decoded
+    counts = _message_counts(files)
     sinks = {
         t.name: _Stream(counts.get(t.name), None if keep is None else keep.get(t.name, ()))
         for t in STREAMS
     }
-    run: dict[str, str] = {}
     try:
-        for f in paths:
-            run = _load_file(f, sinks) or run
+        for f in files:
+            _decode_file(f, sinks)
     except cdr.CdrError as exc:
         raise BagReadError(f"'{p}': a message does not decode ({exc})") from None
-    if not run:
-        run = _custom_data(Path(path))
+    run = next((f.run for f in reversed(files) if f.run), None) or _custom_data(Path(path))
     stamps: dict[str, np.ndarray] = {}
     fields: dict[str, dict[str, np.ndarray]] = {}
     for t in STREAMS:
@@ -156,25 +156,16 @@ def load(path: str | Path, keep: Mapping[str, Collection[str]] | None = None) ->
     return Bag(p, run, stamps, fields)
 
 
-def _message_counts(paths: list[Path]) -> dict[str, int]:
+def _message_counts(files: list[_File]) -> dict[str, int]:
     """Per contract topic, its messages over the bag's files by their summaries' statistics:
-    the size to decode into (a hint: empty where a file's summary or statistics is missing
-    or does not read; :func:`_load_file` checks the files)."""
-    from mcap.exceptions import McapError
-    from mcap.reader import make_reader
-
+    the size to decode into (a hint: empty where a file's summary has no statistics)."""
     total: dict[str, int] = {}
-    try:
-        for f in paths:
-            with open(f, "rb") as fh:
-                summary = make_reader(fh).get_summary()
-            if summary is None or summary.statistics is None:
-                return {}
-            got = summary.statistics.channel_message_counts
-            for c in summary.channels.values():
-                total[c.topic] = total.get(c.topic, 0) + int(got.get(c.id, 0))
-    except (McapError, OSError, struct.error, EOFError, ValueError, KeyError):
-        return {}
+    for f in files:
+        stats = f.summary.statistics
+        if stats is None:
+            return {}
+        for topic, c in f.ids.items():
+            total[topic] = total.get(topic, 0) + int(stats.channel_message_counts.get(c, 0))
     return total
 
 
@@ -266,50 +257,23 @@ def _custom_data(path: Path) -> dict[str, str]:
     return {str(k): str(v) for k, v in cd.items()} if isinstance(cd, dict) else {}
 
 
-def _load_file(p: Path, sinks: dict[str, _Stream]) -> dict[str, str]:
-    """One MCAP file's contract streams, decoded in pieces of :data:`BATCH_BYTES` into
-    ``sinks`` (per topic); returns its ``vbench.run``."""
+@dataclass(frozen=True)
+class _File:
+    """One MCAP file of a bag, checked: its summary, ``vbench.run`` and channel ids by topic."""
+
+    path: Path
+    summary: Any
+    run: dict[str, str]
+    ids: dict[str, int]
+
+
+@contextmanager
+def _damage(p: Path) -> Iterator[None]:
+    """Turn what a damaged file raises while it is read into one BagReadError line."""
     from mcap.exceptions import McapError
-    from mcap.reader import make_reader
 
     try:
-        with open(p, "rb") as fh:
-            magic = fh.read(8)
-            if magic != MAGIC and bytes_apart(magic, MAGIC) <= 2:
-                raise BagReadError(f"'{p}' has a damaged MCAP magic; run 'vbench bag recover'")
-            if magic != MAGIC:
-                raise BagReadError(f"'{p}' is not an MCAP file")
-            problem = whole_file_crcs(fh)  # what recover's scan would also find
-            if problem is not None:
-                raise BagReadError(
-                    f"'{p}' is truncated or corrupted ({problem}); run 'vbench bag recover'"
-                )
-            fh.seek(0)
-            reader = make_reader(fh)
-            header = reader.get_header()
-            if header.profile != "ros2":
-                raise BagReadError(f"'{p}' has MCAP profile {header.profile!r}, not 'ros2'")
-            summary = reader.get_summary()
-            if summary is None:
-                raise BagReadError(f"'{p}' is truncated (no summary); run 'vbench bag recover'")
-            ids = {c.topic: c.id for c in summary.channels.values()}
-            missing = [t.name for t in STREAMS if t.name not in ids]
-            if missing:
-                raise BagReadError(f"'{p}' has no channel {missing[0]}")
-            run: dict[str, str] = {}
-            for rec in reader.iter_metadata():
-                if rec.name == "vbench.run":
-                    run = dict(rec.metadata)
-            if not summary.chunk_indexes and sum(
-                summary.statistics.channel_message_counts.values() if summary.statistics else [1]
-            ):
-                raise BagReadError(f"'{p}' has no chunk index (an unchunked MCAP): not supported")
-            _gather(
-                fh,
-                summary,
-                {ids[t.name]: t is contract.ACCELEROMETER for t in STREAMS},
-                {ids[t.name]: sinks[t.name] for t in STREAMS},
-            )
+        yield
     except BagReadError:
         raise
     except (_CorruptError, McapError, struct.error, OSError, EOFError, ValueError, KeyError) as exc:
@@ -317,7 +281,57 @@ def _load_file(p: Path, sinks: dict[str, _Stream]) -> dict[str, str]:
             f"'{p}' is corrupted or truncated ({exc or type(exc).__name__}); "
             "run 'vbench bag recover'"
         ) from None
-    return run
+
+
+def _open_file(p: Path) -> _File:
+    """Check one MCAP file (magic, CRCs, profile, summary, contract channels, chunk index) and
+    read its summary and ``vbench.run``."""
+    from mcap.reader import make_reader
+
+    with _damage(p), open(p, "rb") as fh:
+        magic = fh.read(8)
+        if magic != MAGIC and bytes_apart(magic, MAGIC) <= 2:
+            raise BagReadError(f"'{p}' has a damaged MCAP magic; run 'vbench bag recover'")
+        if magic != MAGIC:
+            raise BagReadError(f"'{p}' is not an MCAP file")
+        problem = whole_file_crcs(fh)  # what recover's scan would also find
+        if problem is not None:
+            raise BagReadError(
+                f"'{p}' is truncated or corrupted ({problem}); run 'vbench bag recover'"
+            )
+        fh.seek(0)
+        reader = make_reader(fh)
+        header = reader.get_header()
+        if header.profile != "ros2":
+            raise BagReadError(f"'{p}' has MCAP profile {header.profile!r}, not 'ros2'")
+        summary = reader.get_summary()
+        if summary is None:
+            raise BagReadError(f"'{p}' is truncated (no summary); run 'vbench bag recover'")
+        ids = {c.topic: c.id for c in summary.channels.values()}
+        missing = [t.name for t in STREAMS if t.name not in ids]
+        if missing:
+            raise BagReadError(f"'{p}' has no channel {missing[0]}")
+        run: dict[str, str] = {}
+        for rec in reader.iter_metadata():
+            if rec.name == "vbench.run":
+                run = dict(rec.metadata)
+        if not summary.chunk_indexes and sum(
+            summary.statistics.channel_message_counts.values() if summary.statistics else [1]
+        ):
+            raise BagReadError(f"'{p}' has no chunk index (an unchunked MCAP): not supported")
+    return _File(p, summary, run, {t.name: ids[t.name] for t in STREAMS})
+
+
+def _decode_file(f: _File, sinks: dict[str, _Stream]) -> None:
+    """One checked file's contract streams, decoded in pieces of :data:`BATCH_BYTES` into
+    ``sinks`` (per topic)."""
+    with _damage(f.path), open(f.path, "rb") as fh:
+        _gather(
+            fh,
+            f.summary,
+            {f.ids[t.name]: t is contract.ACCELEROMETER for t in STREAMS},
+            {f.ids[t.name]: sinks[t.name] for t in STREAMS},
+        )
 
 
 def _gather(fh: Any, summary: Any, wanted: dict[int, bool], out: dict[int, _Stream]) -> None:

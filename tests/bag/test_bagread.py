@@ -196,7 +196,7 @@ def test_a_wrong_message_count_still_reads_every_message(
     monkeypatch.setattr(
         reader,
         "_message_counts",
-        lambda paths: {} if shift is None else {t: n + shift for t, n in real(paths).items()},
+        lambda files: {} if shift is None else {t: n + shift for t, n in real(files).items()},
     )
     monkeypatch.setattr(reader, "BATCH_BYTES", 1)
     ours, ref = _ours(load(REF / "hp_original")), _rosbags(REF / "hp_original")
