@@ -7,8 +7,9 @@ Usage: python tests/hw_actor.py --after K --out f.json ACTION
   wall-clock delay from the first setpoint it saw moves with a late match: neither is used.
   ACTION: ``stop PID SECONDS`` (SIGSTOP, then SIGCONT after SECONDS), ``kill PID``
   (SIGKILL), ``rogue SECONDS [zero]`` (publish neutral setpoints at 100 Hz as node
-  ``rogue_commander``, stamped with this host's wall clock, or with ``zero`` left unset: 0 s,
-  0 ns, as from a driver that never fills its header), ``estop`` (latch /vbench/estop true).
+  ``rogue_commander``, stamped with this host's wall clock, kept 2 ns off the road's clock, or
+  with ``zero`` left unset: 0 s, 0 ns, as from a driver that never fills its header), ``estop``
+  (latch /vbench/estop true).
 It writes ``{"action_ns": wall-clock ns when it acted, "sample": the road's sample then,
 "state": the road's state then, "total": its total samples}`` to --out.
 Plain rclpy, deliberately not vbench code but for the contract's names.
@@ -35,9 +36,45 @@ from vbench_core import contract
 SETPOINT = contract.ACTUATOR_SETPOINT.name
 
 
+# the road's sample period (ns): its stamps are its origin + k periods, exactly
+PERIOD_NS = 10**9 // contract.SAMPLE_RATE_HZ
+# a wall-clock stamp this close to one of the road's (ns, modulo the period) is moved off it
+CLEAR_NS = 2
+
+
+def _road_phase(node: Any, ex: Any, timeout_s: float = 10.0) -> int | None:
+    """The road's stamp phase (ns modulo ``PERIOD_NS``), from its next setpoint."""
+    seen: list[int] = []
+
+    def on_setpoint(m: JointState) -> None:
+        seen.append(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)
+
+    sub = node.create_subscription(JointState, SETPOINT, on_setpoint, 10)
+    end = time.monotonic() + timeout_s
+    while not seen and time.monotonic() < end:
+        ex.spin_once(timeout_sec=0.01)
+    node.destroy_subscription(sub)
+    return seen[0] % PERIOD_NS if seen else None
+
+
+def _off_the_road_clock(stamp_ns: int, phase: int | None) -> int:
+    """``stamp_ns`` moved by ``2 CLEAR_NS`` when it lies within ``CLEAR_NS`` of a road stamp.
+
+    A wall-clock stamp is foreign to the road's clock, and the test counts every rogue setpoint
+    as a finding. One that fell within the grid's 1 ns tolerance of a road stamp in an empty slot
+    (after the trip) would be placed as the road's own: about 3e-6 of stamps, a flaky test."""
+    if phase is None:
+        return stamp_ns
+    r = (stamp_ns - phase) % PERIOD_NS
+    near = r <= CLEAR_NS or r >= PERIOD_NS - CLEAR_NS
+    return stamp_ns + 2 * CLEAR_NS if near else stamp_ns
+
+
 def _rogue(node: Any, ex: Any, qos: QoSProfile, seconds: float, zero: bool) -> int:
     """Publish neutral setpoints at 100 Hz as node ``rogue_commander`` for ``seconds`` (with
-    unset stamps when ``zero``); returns when it started (wall clock, ns)."""
+    unset stamps when ``zero``, else with wall-clock stamps kept off the road's own clock);
+    returns when it started (wall clock, ns)."""
+    phase = None if zero else _road_phase(node, ex)
     pub = node.create_publisher(JointState, SETPOINT, qos)
     act_ns = time.time_ns()
     end = nxt = time.monotonic()
@@ -48,7 +85,8 @@ def _rogue(node: Any, ex: Any, qos: QoSProfile, seconds: float, zero: bool) -> i
         nxt += 0.01
         m = JointState()
         if not zero:
-            m.header.stamp.sec, m.header.stamp.nanosec = divmod(time.time_ns(), 10**9)
+            stamp = _off_the_road_clock(time.time_ns(), phase)
+            m.header.stamp.sec, m.header.stamp.nanosec = divmod(stamp, 10**9)
         m.header.frame_id, m.name = "actuator", ["actuator"]
         m.position, m.velocity = [0.0], [0.0]
         pub.publish(m)
