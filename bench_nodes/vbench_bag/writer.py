@@ -37,6 +37,7 @@ from typing import Any
 import yaml
 from mcap.writer import CompressionType, Writer
 
+from vbench_bag import chunk_index
 from vbench_bag.errors import RecordingError
 from vbench_bag.layout import mcap_name
 from vbench_bag.msgdefs import schema_text, type_hash
@@ -228,8 +229,9 @@ class BagWriter:
 
 def new_writer(fh: Any, library: str) -> Writer:
     """An MCAP writer as vbench bags use it: profile ``ros2``, zstd chunks, chunk and data
-    section CRCs."""
+    section CRCs, and its chunk indexes kept as bytes (:mod:`vbench_bag.chunk_index`)."""
     w = Writer(fh, chunk_size=CHUNK_BYTES, compression=CompressionType.ZSTD, enable_data_crcs=True)
+    chunk_index.pack(w)
     w.start(profile="ros2", library=library)
     return w
 
