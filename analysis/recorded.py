@@ -18,7 +18,7 @@ from vbench_bag.reader import ACCEL_Z
 from vbench_core import contract
 from vbench_core.drive import MAX_SAMPLES
 from vbench_core.indicators import SETTLE_S, RunMetrics, Window, analysis_window, from_sensors
-from vbench_core.road import MAX_RAMP_S
+from vbench_core.playback import MAX_RAMP_S
 from vbench_core.samplegrid import (
     Findings,
     Placement,

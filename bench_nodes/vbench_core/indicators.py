@@ -25,7 +25,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import butter, sosfiltfilt
 
 SETTLE_S = 5.0
 TYRE_RATE_LOWPASS_HZ = 30.0
@@ -90,6 +89,10 @@ def tyre_compression_from_rod(rod_m: np.ndarray) -> np.ndarray:
 
 def tyre_load_from_rod(rod_m: np.ndarray, fs_hz: float, k_t: float, c_t: float) -> np.ndarray:
     """Dynamic tyre load (N) from a pull-rod reading (tyre extension + offset, m)."""
+    # scipy.signal here, not at the top: it is most of this module's import cost, and the
+    # supervisor (a RunningRms) starts with every run
+    from scipy.signal import butter, sosfiltfilt
+
     comp = tyre_compression_from_rod(rod_m)
     sos = butter(4, TYRE_RATE_LOWPASS_HZ, fs=fs_hz, output="sos")
     rate = np.gradient(sosfiltfilt(sos, comp), 1.0 / fs_hz)

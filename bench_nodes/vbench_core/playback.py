@@ -15,12 +15,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
 from vbench_core.errors import ConfigError
-from vbench_core.road import MAX_RAMP_S, RoadProfile
+
+if TYPE_CHECKING:  # the road module (scipy) is not imported by a driver's setpoint buffer
+    from vbench_core.road import RoadProfile
+
+MAX_RAMP_S = 20.0
+"""Longest ramp or stop taper a profile supports (s); ``road.PAD_S`` covers two of them."""
 
 State = Literal["idle", "ramp_in", "run", "ramp_out", "stopping", "done"]
 

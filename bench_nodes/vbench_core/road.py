@@ -67,9 +67,8 @@ FILTER_OCTAVE_TOL_DB = 0.1
 alpha. Well inside the +/-0.5 dB asked of the generator, so that one realisation's scatter, not
 the construction, dominates what a record shows."""
 PAD_S = 45.0
-"""Filtered method: road generated beyond each end of the record (s), used by ramps."""
-MAX_RAMP_S = 20.0
-"""Longest ramp or stop taper a profile supports (s); PAD_S covers two of them."""
+"""Filtered method: road generated beyond each end of the record (s), used by ramps; it covers
+two of the longest (``playback.MAX_RAMP_S``)."""
 
 Method = Literal["spectral", "filtered"]
 METHODS: tuple[str, ...] = ("spectral", "filtered")
