@@ -35,6 +35,9 @@ from vbench_core import contract
 REF = REPO / "bags" / "reference"
 STATUS_NODE = {t.name: node for node, t in contract.STATUS_BY_NODE.items()}
 RUNS = ["air_spring", "hp_original", "hp_optimised"]
+# one worker runs this module, so that its module fixtures (a fresh run through ROS among them)
+# are made once, not once per pytest-xdist worker
+pytestmark = pytest.mark.xdist_group("bag_readers")
 # a line in Rerun's log at level WARN or ERROR (its analytics banner has neither)
 LOG_PROBLEM = re.compile(r"\b(WARN|ERROR)\b|warning:|error:", re.IGNORECASE)
 # The one warning Rerun 0.41 logs on rosbag2 Jazzy's own bags: its SequentialWriter writes the
