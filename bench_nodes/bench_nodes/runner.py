@@ -55,6 +55,13 @@ class RunSpec:
     lead_s: float = contract.SETPOINT_LEAD_S  # hardware: play stamps this far ahead (s)
 
 
+HARDWARE_TAIL_S = 1.0
+"""On the real bench, recording goes on this long (s) past the last setpoint's play time: the
+bag shows the actuator play the end of the road (or its taper) and then at rest. With the 0.3 s
+that a simulated run waits, a tripped run's bag here ended 0.64 s past the last setpoint's stamp
+(test_hardware_ros.py, the stand-in frozen): barely past the play of the road's last samples."""
+
+
 @dataclass
 class Progress:
     """What the status topic said last."""
@@ -393,13 +400,19 @@ def all_recorded(received: dict[str, int], sent: int, hardware: bool) -> bool:
 
 
 def _wait_recorded(spec: RunSpec, watcher: StatusWatcher, sent: int | None) -> None:
-    """Wait (at most 10 s) until the recorder's status counts everything sent, then 0.3 s."""
-    deadline = time.monotonic() + 10
+    """Wait (at most 10 s) until the recorder's status counts everything sent, then 0.3 s. On
+    the real bench, also until ``HARDWARE_TAIL_S`` past the last setpoint's play time: the road
+    has ended, so its last setpoint, stamped ``lead_s`` ahead, plays within ``lead_s`` from now.
+    """
+    start = time.monotonic()
+    deadline = start + 10
     while time.monotonic() < deadline and sent is not None:
         if all_recorded(watcher.progress.received, sent, spec.hardware):
             break
         time.sleep(0.05)
     time.sleep(0.3)
+    if spec.hardware:
+        time.sleep(max(0.0, start + spec.lead_s + HARDWARE_TAIL_S - time.monotonic()))
 
 
 def _stop_nodes(
