@@ -60,16 +60,18 @@ def _policy(value: Any) -> str:
     return str(getattr(value, "name", value)).lower()
 
 
-def _endpoints(node: Any, topic: str) -> list[Endpoint]:
-    return [
-        Endpoint(
+def _endpoints(node: Any, topic: str) -> dict[bytes, Endpoint]:
+    """The topic's publishers on the graph now, by endpoint GID: one endpoint is one publisher
+    whether or not its node's name has arrived yet (``_NODE_NAME_UNKNOWN_`` until it does)."""
+    return {
+        bytes(i.endpoint_gid): Endpoint(
             f"{i.node_namespace.rstrip('/')}/{i.node_name}",
             i.topic_type,
             _policy(i.qos_profile.reliability),
             _policy(i.qos_profile.durability),
         )
         for i in node.get_publishers_info_by_topic(topic)
-    ]
+    }
 
 
 def check(
@@ -103,7 +105,7 @@ def check(
         endpoints = {t.name: _endpoints(node, t.name) for t in DRIVER_STREAMS}
         subs = []
         for t in DRIVER_STREAMS:
-            if any(e.msg_type == t.msg_type for e in endpoints[t.name]):
+            if any(e.msg_type == t.msg_type for e in endpoints[t.name].values()):
                 subs.append(
                     node.create_subscription(
                         rostypes.msg_class(t),
@@ -116,14 +118,18 @@ def check(
         t_end = time.monotonic() + duration_s + 0.5  # + the subscriptions' matching
         while time.monotonic() < t_end:
             time.sleep(0.05)
-        for t in DRIVER_STREAMS:  # a publisher discovered while listening counts too
-            endpoints[t.name] += [e for e in _endpoints(node, t.name) if e not in endpoints[t.name]]
+        # a publisher discovered while listening counts too; one whose node name arrived while
+        # listening is the same publisher, now named (by GID: a loaded host once counted the
+        # stand-in twice, named and unnamed, and refused to move it)
+        for t in DRIVER_STREAMS:
+            endpoints[t.name].update(_endpoints(node, t.name))
         stop.set()
         spinner.join(timeout=2.0)
         out: list[Check] = []
         for t in DRIVER_STREAMS:
             li = listeners[t.name]
-            out += check_stream(t, endpoints[t.name], li.seen() if li.n else None, lead_s)
+            found = list(endpoints[t.name].values())
+            out += check_stream(t, found, li.seen() if li.n else None, lead_s)
             if li.undecodable:
                 out.append(
                     Check(
