@@ -37,7 +37,8 @@ def _rss_mb(pid: int) -> float | None:
     return None
 
 
-def _nodes() -> dict[str, int]:
+def node_pids() -> dict[str, int]:
+    """Each running vbench node's PID, by executable name (also for bench_run.py cpu)."""
     out: dict[str, int] = {}
     for d in Path("/proc").iterdir():
         if not d.name.isdigit():
@@ -71,7 +72,7 @@ def main() -> None:
         cmd += ["--out", out, "--name", "mem", "--json"]
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
         while proc.poll() is None:
-            nodes = _nodes()
+            nodes = node_pids()
             if len(nodes) == len(NODES):
                 rss = {n: _rss_mb(p) for n, p in nodes.items()}
                 readings.append((time.monotonic(), {n: v for n, v in rss.items() if v}))

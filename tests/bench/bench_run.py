@@ -30,6 +30,7 @@ import time
 from pathlib import Path
 
 import yaml
+from bench_node_memory import NODES, node_pids  # the same nodes, found the same way
 
 from vbench_core import contract
 
@@ -142,22 +143,16 @@ def stress(out: Path, repeat: int, duration_s: float) -> None:
         )
 
 
-NODES = ("vbench-road-node", "vbench-sim-bench", "vbench-supervisor", "vbench-recorder")
-
-
 def _node_cpu_s() -> dict[str, float]:
     """Each running vbench node's CPU so far (s, utime + stime from /proc), by executable."""
     tick = os.sysconf("SC_CLK_TCK")
     found: dict[str, float] = {}
-    for stat in Path("/proc").glob("[0-9]*/stat"):
+    for name, pid in node_pids().items():
         try:
-            cmd = (stat.parent / "cmdline").read_bytes().split(b"\0")
-            fields = stat.read_text().rsplit(")", 1)[1].split()
+            fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
         except OSError:
             continue
-        name = next((n for n in NODES for c in cmd[:2] if c.decode().endswith(n)), None)
-        if name is not None:
-            found[name] = (int(fields[11]) + int(fields[12])) / tick
+        found[name] = (int(fields[11]) + int(fields[12])) / tick
     return found
 
 
