@@ -40,7 +40,7 @@ demo: $(STAMP)
 	$(PY) -m analysis.agreement $(DEMO_BAGS)/$(DEMO_NAME) | tee $(DEMO_OUT)/agreement.txt
 	$(VENV)/bin/vbench view $(DEMO_BAGS)/$(DEMO_NAME)/air_spring \
 	    $(DEMO_BAGS)/$(DEMO_NAME)/hp_original $(DEMO_BAGS)/$(DEMO_NAME)/hp_optimised \
-	    --save $(DEMO_OUT)/campaign.rrd
+	    --rrd $(DEMO_OUT)/campaign.rrd
 	@echo ""
 	@echo "bags:        $(DEMO_BAGS)/$(DEMO_NAME)/{air_spring,hp_original,hp_optimised}"
 	@echo "table 9:     $(DEMO_OUT)/table9.txt"

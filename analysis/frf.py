@@ -10,7 +10,7 @@ noise on the response (sensor noise); the coherence says where the estimate can 
 Channels are the indicators of ``vbench compare`` (:data:`CHANNELS`): ``accel`` (sprung
 acceleration, m/s^2), ``deflection`` (suspension deflection, m) and ``tyre_load`` (tyre
 dynamic load, N). From a bag they are read from the sensors exactly as ``vbench compare`` reads
-them; from ``vbench simulate --out`` they are the columns named in :data:`CHANNELS`.
+them; from ``vbench simulate --csv`` they are the columns named in :data:`CHANNELS`.
 
 Inverse (:func:`inverse`): the regularised, coherence-weighted, band-limited inverse used by
 drive iteration, ``Hinv = gamma^2 conj(H) / (|H|^2 + lambda)`` inside the band and 0 outside,

@@ -26,7 +26,7 @@ series over that window is its indicator in ``/comparison``. The tyre load is
 Blueprint (sent with the recording): one TimeSeriesView per time-series quantity, the runs
 overlaid; a BarChartView per spectrum; tabs with the comparison and each run's info page.
 
-Output: with ``--save`` an .rrd file; without, the native viewer (``rerun`` beside this
+Output: with ``--rrd`` an .rrd file; without, the native viewer (``rerun`` beside this
 interpreter, else on PATH) is started detached on port ``VIEWER_PORT``, or the one already
 listening there is reused. No display, or a viewer that exits at start, is a ``ViewerError``.
 
@@ -47,7 +47,7 @@ link; only bins with coherence >= ``MIN_COHERENCE`` are kept (so none above the 
 The setpoint is the noise-free input H1 assumes; the estimate includes the actuator's tracking.
 
 Decimation (``--decimate N``) keeps every Nth sample of the time series only (no anti-alias
-filter: it is for display). Default: 1 with ``--save``; for the live viewer, the smallest N that
+filter: it is for display). Default: 1 with ``--rrd``; for the live viewer, the smallest N that
 keeps each series at or under ``LIVE_MAX_POINTS`` points.
 """
 
@@ -430,7 +430,7 @@ def log_runs(rec: rr.RecordingStream, runs: Sequence[RunView], decimate: int) ->
 
 
 def default_decimate(runs: Sequence[RunView], save: bool) -> int:
-    """1 with --save; else the smallest N keeping each series <= ``LIVE_MAX_POINTS`` points."""
+    """1 with --rrd; else the smallest N keeping each series <= ``LIVE_MAX_POINTS`` points."""
     if save or not runs:
         return 1
     longest = max(t.size for r in runs for t, _ in r.series.values())
@@ -446,13 +446,13 @@ def viewer_executable() -> str:
     if sys.platform.startswith("linux") and not (
         os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
     ):
-        raise ViewerError("no display for the Rerun viewer (DISPLAY unset); use --save FILE.rrd")
+        raise ViewerError("no display for the Rerun viewer (DISPLAY unset); use --rrd FILE")
     exe = Path(sys.executable).parent / "rerun"
     if exe.exists():
         return str(exe)
     found = shutil.which("rerun")
     if found is None:
-        raise ViewerError("no Rerun viewer ('rerun') found; install rerun-sdk or use --save")
+        raise ViewerError("no Rerun viewer ('rerun') found; install rerun-sdk or use --rrd FILE")
     return found
 
 

@@ -1,7 +1,7 @@
 """Benchmark: our NSGA-II and the paper's improved variant on ZDT1/2/3/6, beside pymoo.
 
     .venv/bin/python analysis/bench/bench_zdt.py [--seeds 10] [--generations 3000] [--jobs 1]
-        [--problems zdt1,zdt2,zdt3,zdt6] [--algorithms ours-nsga2,ours-improved,...] [--json PATH]
+        [--problems zdt1,zdt2,zdt3,zdt6] [--algorithms ours-nsga2,...] [--results FILE]
     .venv/bin/python analysis/bench/bench_zdt.py --load a.json b.json   # one table of saved runs
 
 Settings of the paper's Sect. 3.1: population 50, 3000 generations, crossover probability 0.9,
@@ -22,7 +22,7 @@ The table gives mean ± sample sd over the seeds, and the paper's Table 6 SP for
 
 from __future__ import annotations
 
-import argparse
+import contextlib
 import json
 import sys
 import time
@@ -33,6 +33,8 @@ import numpy as np
 
 from analysis.design import nsga2, zdt
 from analysis.design.result import Result
+from vbench_core.eta import fmt_duration, remaining_s
+from vbench_core.grammar import OneLineParser, example
 
 PROBLEMS = ("zdt1", "zdt2", "zdt3", "zdt6")
 # ours-<algorithm>[-hv|-pcd|-crowding]: analysis.design.nsga2 with survival "even" (the exact even
@@ -51,6 +53,7 @@ OURS = (
 OURS_SURVIVAL = {"-hv": "pruning-hv", "-pcd": "pruning", "-crowding": "crowding"}  # none: even
 PYMOO = ("pymoo-nsga2", "pymoo-nsga2-pcd", "pymoo-smsemoa")
 DEFAULT_ALGORITHMS = ("ours-nsga2", "ours-improved", "pymoo-nsga2", "pymoo-smsemoa")
+EXAMPLE = "--seeds 2 --generations 200 --problems zdt1 --algorithms ours-improved --jobs 2"
 METRICS = ("SP", "GD", "IGD", "HV", "n_front", "evaluations", "time_s")
 # Table 6: SP mean and sigma over 10 runs, (NSGA-II, improved NSGA-II).
 PAPER_SP = {
@@ -248,28 +251,51 @@ def _print_saved(paths: list[str], as_markdown: bool = False) -> int:
     return 0
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
-    ap = argparse.ArgumentParser(prog=prog, description=__doc__.split("\n\n")[0])
+def parser(prog: str | None = None) -> OneLineParser:
+    """The benchmark's arguments."""
+    ap = OneLineParser(
+        prog=prog,
+        description=__doc__.split("\n\n")[0],
+        epilog=example(f"{prog or 'bench_zdt.py'} {EXAMPLE}"),
+    )
     ap.add_argument("--seeds", type=int, default=10, help="runs per algorithm (seeds s..s+n-1)")
-    ap.add_argument("--first-seed", type=int, default=0, help="s, the first seed (default 0)")
-    ap.add_argument("--generations", type=int, default=3000)
-    ap.add_argument("--pop-size", type=int, default=50)
+    ap.add_argument("--first-seed", type=int, default=0, help="s, the first seed")
+    ap.add_argument("--generations", type=int, default=3000, help="generations per run")
+    ap.add_argument("--pop-size", type=int, default=50, help="population size")
     ap.add_argument("--pc", type=float, default=0.9, help="crossover probability per pair")
     ap.add_argument("--pm", type=float, default=0.1, help="mutation probability per variable")
-    ap.add_argument("--eta-c", type=float, default=20.0)
-    ap.add_argument("--eta-m", type=float, default=20.0)
-    ap.add_argument("--problems", default=",".join(PROBLEMS))
+    ap.add_argument("--eta-c", type=float, default=20.0, help="SBX distribution index")
+    ap.add_argument("--eta-m", type=float, default=20.0, help="polynomial-mutation index")
+    ap.add_argument("--problems", default=",".join(PROBLEMS), help="comma-separated")
     ap.add_argument(
         "--algorithms",
         default=",".join(DEFAULT_ALGORITHMS),
         help=f"comma-separated, of {', '.join(OURS + PYMOO)}",
     )
     ap.add_argument("--jobs", type=int, default=1, help="runs in parallel processes")
-    ap.add_argument("--json", metavar="PATH", help="also write every run and the summary here")
     ap.add_argument(
-        "--load", nargs="+", metavar="JSON", help="print one table of runs saved by --json; no runs"
+        "--json", action="store_true", help="print every run and the summary as JSON on stdout"
+    )
+    ap.add_argument(
+        "--results", metavar="FILE", help="also write every run and the summary to this JSON file"
+    )
+    ap.add_argument(
+        "--load",
+        nargs="+",
+        metavar="FILE",
+        help="print one table of runs saved by --results; runs nothing",
     )
     ap.add_argument("--markdown", action="store_true", help="with --load: a Markdown table")
+    return ap
+
+
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    """Run the benchmark (or print saved runs); returns the exit code."""
+    ap = parser(prog)
+    argv = sys.argv[1:] if argv is None else argv
+    i = argv.index("--json") if "--json" in argv else -1
+    if 0 <= i < len(argv) - 1 and not argv[i + 1].startswith("-"):
+        ap.error(f"--json is a flag (JSON on stdout): write '{argv[i + 1]}' with --results FILE")
     args = ap.parse_args(argv)
     if args.load:
         return _print_saved(args.load, args.markdown)
@@ -295,12 +321,33 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     jobs = [(p, a, s) for p in problems for a in algos for s in seeds]
     t0 = time.perf_counter()
-    if args.jobs > 1:
-        with ProcessPoolExecutor(args.jobs) as ex:
-            runs = list(ex.map(run_one, *zip(*jobs, strict=True), [cfg] * len(jobs)))
-    else:
-        runs = [run_one(p, a, s, cfg) for p, a, s in jobs]
+    runs = []
+    with contextlib.ExitStack() as stack:
+        if args.jobs > 1:
+            ex = stack.enter_context(ProcessPoolExecutor(args.jobs))
+            done = ex.map(run_one, *zip(*jobs, strict=True), [cfg] * len(jobs))
+        else:
+            done = (run_one(p, a, s, cfg) for p, a, s in jobs)
+        for k, run in enumerate(done, 1):
+            runs.append(run)
+            left = remaining_s((t0, 0), k, len(jobs), time.perf_counter())
+            eta = f", ETA {fmt_duration(left)}" if left is not None and k < len(jobs) else ""
+            print(
+                f"run {k}/{len(jobs)}: {run['problem']} {run['algorithm']} seed {run['seed']}"
+                f" ({fmt_duration(time.perf_counter() - t0)}{eta})",
+                file=sys.stderr,
+                flush=True,
+            )
     summary = summarise(runs)
+    doc = {"settings": cfg, "seeds": list(seeds), "pymoo": version, "runs": runs}
+    doc["summary"] = summary
+    text = json.dumps(doc, indent=1)
+    if args.results:
+        with open(args.results, "w") as fh:
+            fh.write(text + "\n")
+    if args.json:
+        print(text)
+        return 0
     print(
         f"ZDT benchmark: pop {args.pop_size}, {args.generations} generations, pc {args.pc}, "
         f"pm {args.pm}/variable, eta_c {args.eta_c}, eta_m {args.eta_m}, seeds {args.first_seed}"
@@ -309,15 +356,6 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
         f"{args.jobs} job(s)"
     )
     print(table(summary, algos))
-    if args.json:
-        doc = {"settings": cfg, "seeds": list(seeds), "pymoo": version, "runs": runs}
-        doc["summary"] = summary
-        text = json.dumps(doc, indent=1)
-        if args.json == "-":
-            print(text)
-        else:
-            with open(args.json, "w") as fh:
-                fh.write(text + "\n")
     return 0
 
 

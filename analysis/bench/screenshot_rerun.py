@@ -4,7 +4,7 @@
 
 Steps: the three paper suspensions (air spring, original HP, optimised HP) run on the same ISO road
 through the simulated bench's physics core (``vbench_physics.model.simulate``, no ROS); each run is
-written as a vbench bag with ``vbench_bag.writer.BagWriter``; ``vbench view --save`` turns the bags
+written as a vbench bag with ``vbench_bag.writer.BagWriter``; ``vbench view --rrd`` turns the bags
 into one .rrd; the Rerun viewer opens it in a virtual X display and saves a screenshot (``rerun
 FILE.rrd --screenshot-to PNG --window-size WxH``), which is then scaled down to 1600x1000 and
 reduced to 256 colours.

@@ -26,6 +26,7 @@ import yaml
 
 from vbench_core import contract
 from vbench_core.errors import VbenchError
+from vbench_core.eta import fmt_duration, remaining_s
 from vbench_ros import rostypes
 from vbench_ros.middleware import init_rclpy
 
@@ -485,22 +486,7 @@ def _keep_logs(logdir: Path, bag: Path) -> None:
 def eta_s(pr: Progress, now: float) -> float | None:
     """Seconds of wall time to the last sample at the pace since the first one seen (None
     before there is a pace)."""
-    if pr.first is None or not pr.total:
-        return None
-    t0, s0 = pr.first
-    if now <= t0 or pr.sample <= s0:
-        return None
-    return (pr.total - pr.sample) * (now - t0) / (pr.sample - s0)
-
-
-def fmt_duration(s: float) -> str:
-    """``42 s``, ``3 min 05 s``, ``1 h 02 min``."""
-    s = max(0.0, s)
-    if s < 60:
-        return f"{s:.0f} s"
-    if s < 3600:
-        return f"{int(s // 60)} min {int(s % 60):02d} s"
-    return f"{int(s // 3600)} h {int(s % 3600 // 60):02d} min"
+    return remaining_s(pr.first, pr.sample, pr.total, now)
 
 
 def progress_line(

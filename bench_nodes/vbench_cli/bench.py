@@ -19,6 +19,7 @@ from vbench_core import contract
 from vbench_core.conformance import Check, check_motion, report
 from vbench_core.errors import ConfigError
 from vbench_core.exitcodes import EXIT_CHECK_FAILED
+from vbench_core.grammar import example
 from vbench_core.motion import raised_cosine_motion
 from vbench_core.playback import ramp_samples
 from vbench_core.road import make_spec
@@ -31,6 +32,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     c = bsub.add_parser(
         "check",
         help="check a bench driver against the contract: passive (nothing moves) unless --move",
+        epilog=example(
+            "vbench bench check --domain-id 42",
+            "vbench bench check --domain-id 42 --move --amplitude-mm 1 --out bags/check",
+        ),
     )
     c.add_argument(
         "--domain-id",

@@ -11,13 +11,21 @@ from analysis.compare import compare, summarise, table, warnings
 from analysis.report import write_report
 from vbench_bag.folders import expand
 from vbench_core.errors import ConfigError, VbenchError
+from vbench_core.grammar import example
 from vbench_core.indicators import SETTLE_S
 from vbench_core.samplegrid import describe
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``compare`` subcommand."""
-    p = sub.add_parser("compare", help="compare recorded runs (the paper's Table 9)")
+    p = sub.add_parser(
+        "compare",
+        help="compare recorded runs (the paper's Table 9)",
+        epilog=example(
+            "vbench compare bags/reference",
+            "vbench compare bags/mine/paper_table9 --report out/report",
+        ),
+    )
     p.add_argument("bags", nargs="+", type=Path, help="bags (folders or .mcap) or campaign folders")
     p.add_argument("--baseline", help="suspension to compare against (default hp_original)")
     p.add_argument("--json", action="store_true", help="machine-readable result on stdout")

@@ -15,6 +15,7 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -44,7 +45,9 @@ from vbench_core.drive import (
 )
 from vbench_core.envelope import load_envelope
 from vbench_core.errors import ConfigError, PreflightError, VbenchError
+from vbench_core.eta import fmt_duration, remaining_s
 from vbench_core.exitcodes import EXIT_NOT_CONVERGED
+from vbench_core.grammar import example, renamed
 from vbench_core.playback import played, ramp_samples
 from vbench_core.safety import load_limits
 from vbench_physics.model import simulate
@@ -64,18 +67,38 @@ def register(sub: Any) -> None:
     dsub = d.add_subparsers(dest="drive_command", required=True, parser_class=type(d))
     mk = dsub.add_parser("make", help="write a sweep or noise drive file (t_s,w_m,w_dot_mps)")
     msub = mk.add_subparsers(dest="make_kind", required=True, parser_class=type(d))
-    sw = msub.add_parser("sweep", help="log sine sweep, amplitude capped to the actuator")
-    sw.add_argument("--f-start-hz", type=float, required=True)
-    sw.add_argument("--f-stop-hz", type=float, required=True)
+    sw = msub.add_parser(
+        "sweep",
+        help="log sine sweep, amplitude capped to the actuator",
+        epilog=example(
+            "vbench drive make sweep --f-start-hz 0.1 --f-stop-hz 20 --velocity-mps 0.06 "
+            "--duration-s 40 --fade-s 2 --csv sweep.csv"
+        ),
+    )
+    sw.add_argument("--f-start-hz", type=float, required=True, help="start frequency")
+    sw.add_argument("--f-stop-hz", type=float, required=True, help="stop frequency")
     amp = sw.add_mutually_exclusive_group(required=True)
-    amp.add_argument("--displacement-m", type=float, help="constant displacement amplitude")
-    amp.add_argument("--velocity-mps", type=float, help="constant velocity amplitude")
-    amp.add_argument("--accel-mps2", type=float, help="constant acceleration amplitude")
-    sw.add_argument("--fade-s", type=float, default=1.0, help="fade in and out (s)")
-    no = msub.add_parser("noise", help="band-limited noise for identification")
-    no.add_argument("--kind", dest="noise_kind", choices=("multisine", "pink"), default="multisine")
-    no.add_argument("--band-lo-hz", type=float, required=True)
-    no.add_argument("--band-hi-hz", type=float, required=True)
+    amp.add_argument("--displacement-m", type=float, help="constant displacement amplitude (m)")
+    amp.add_argument("--velocity-mps", type=float, help="constant velocity amplitude (m/s)")
+    amp.add_argument("--accel-mps2", type=float, help="constant acceleration amplitude (m/s^2)")
+    sw.add_argument("--fade-s", type=float, default=1.0, help="fade in and out")
+    no = msub.add_parser(
+        "noise",
+        help="band-limited noise for identification",
+        epilog=example(
+            "vbench drive make noise --kind multisine --band-lo-hz 0.2 --band-hi-hz 20 "
+            "--rms-m 0.012 --slope 2 --duration-s 120 --seed 1 --csv noise1.csv"
+        ),
+    )
+    no.add_argument(
+        "--kind",
+        dest="noise_kind",
+        choices=("multisine", "pink"),
+        default="multisine",
+        help="random-phase multisine or pink noise",
+    )
+    no.add_argument("--band-lo-hz", type=float, required=True, help="band low edge")
+    no.add_argument("--band-hi-hz", type=float, required=True, help="band high edge")
     no.add_argument("--rms-m", type=float, required=True, help="displacement RMS (m)")
     no.add_argument(
         "--slope",
@@ -83,34 +106,55 @@ def register(sub: Any) -> None:
         default=0.0,
         help="multisine: displacement PSD ~ f^-slope (0 flat, 2 road-like)",
     )
-    no.add_argument("--seed", type=int, default=1)
+    no.add_argument("--seed", type=int, default=1, help="noise seed")
     for p in (sw, no):
-        p.add_argument("--duration-s", type=float, required=True)
-        p.add_argument("--fs", type=int, default=1000, help="sample rate (Hz)")
+        p.add_argument("--duration-s", type=float, required=True, help="length of the file")
+        p.add_argument("--fs", type=int, default=1000, help="sample rate")
         p.add_argument("--envelope", type=Path, help="envelope YAML (default: shipped)")
-        p.add_argument("--out", type=Path, required=True, help="drive file to write")
+        p.add_argument(
+            "--csv", type=Path, required=True, metavar="FILE", help="drive file to write"
+        )
+        renamed(p, "--out", "--csv FILE (--out names a folder in every command)")
         p.set_defaults(func=cmd_make)
-    idf = dsub.add_parser("identify", help="H1 FRF (with coherence) from noise runs")
+    idf = dsub.add_parser(
+        "identify",
+        help="H1 FRF (with coherence) from noise runs",
+        epilog=example(
+            "vbench drive identify noise_run1.csv noise_run2.csv --response accel --frf-out frf.npz"
+        ),
+    )
     idf.add_argument(
-        "runs", nargs="+", type=Path, help="bags, or 'vbench simulate --out' CSVs of drive runs"
+        "runs", nargs="+", type=Path, help="bags, or 'vbench simulate --csv' CSVs of drive runs"
     )
     idf.add_argument("--response", required=True, help="accel, deflection or tyre_load")
-    idf.add_argument("--seg-s", type=float, default=10.0, help="Welch segment (s)")
-    idf.add_argument("--out", type=Path, required=True, help="FRF file (.npz)")
-    idf.add_argument("--json", action="store_true")
+    idf.add_argument("--seg-s", type=float, default=10.0, help="Welch segment")
+    idf.add_argument(
+        "--frf-out", type=Path, required=True, metavar="FILE", help="FRF file to write (.npz)"
+    )
+    renamed(idf, "--out", "--frf-out FILE (--out names a folder in every command)")
+    idf.add_argument("--json", action="store_true", help="machine-readable result on stdout")
     idf.set_defaults(func=cmd_identify)
-    it = dsub.add_parser("iterate", help="find the drive that reproduces a target response")
+    it = dsub.add_parser(
+        "iterate",
+        help="find the drive that reproduces a target response",
+        epilog=example(
+            "vbench drive iterate --target target.csv --frf frf.npz --suspension hp_original "
+            "--offline --out iter/"
+        ),
+    )
     it.add_argument("--target", type=Path, required=True, help="CSV: t_s and one channel")
     it.add_argument("--frf", type=Path, required=True, help="FRF from 'vbench drive identify'")
     it.add_argument("--suspension", required=True, help="shipped name or YAML path")
-    it.add_argument("--iterations", type=int, default=6)
+    it.add_argument(
+        "--iterations", type=int, default=6, help="drives to play at most, drive 0 included"
+    )
     it.add_argument("--out", type=Path, required=True, help="folder for the outputs (new)")
     it.add_argument("--gain", type=float, default=0.8, help="update gain g in (0, 1]")
     it.add_argument(
         "--first-gain",
         type=float,
         default=0.8,
-        help="scale of drive 0, the inverse-FRF drive, in (0, 1] (default 0.8)",
+        help="scale of drive 0, the inverse-FRF drive, in (0, 1]",
     )
     it.add_argument("--goal", type=float, default=0.02, help="relative RMS error to stop at")
     it.add_argument("--band-lo-hz", type=float, default=0.3, help="inverse band low edge")
@@ -119,11 +163,11 @@ def register(sub: Any) -> None:
     it.add_argument("--offline", action="store_true", help="rehearse with the simulator")
     it.add_argument("--hardware", action="store_true", help="play on the real bench")
     it.add_argument("--seed", type=int, default=1, help="sensor noise seed (simulation)")
-    it.add_argument("--fs", type=int, default=1000, help="bench sample rate (Hz)")
+    it.add_argument("--fs", type=int, default=1000, help="bench sample rate")
     it.add_argument("--envelope", type=Path, help="envelope YAML (default: shipped)")
     it.add_argument("--safety", type=Path, help="safety limits YAML (default: shipped)")
-    it.add_argument("--ramp-in-s", type=float, default=2.0)
-    it.add_argument("--ramp-out-s", type=float, default=2.0)
+    it.add_argument("--ramp-in-s", type=float, default=2.0, help="raised-cosine ramp-in")
+    it.add_argument("--ramp-out-s", type=float, default=2.0, help="raised-cosine ramp-out")
     it.add_argument("--json", action="store_true", help="machine-readable result on stdout")
     it.set_defaults(func=cmd_iterate)
 
@@ -137,7 +181,7 @@ def _new_file(path: Path) -> None:
 
 def cmd_make(args: argparse.Namespace) -> int:
     """``vbench drive make sweep|noise``: the file, refused if it fails pre-flight."""
-    _new_file(args.out)
+    _new_file(args.csv)
     env = load_envelope(args.envelope)
     if args.make_kind == "sweep":
         asked = {
@@ -161,16 +205,16 @@ def cmd_make(args: argparse.Namespace) -> int:
         )
         what = f"{args.noise_kind} {args.band_lo_hz:g}-{args.band_hi_hz:g} Hz, RMS {args.rms_m:g} m"
     pre = require_drive(make_drive(w, wd, args.fs, what), env)
-    write_drive(args.out, w, wd, args.fs)
+    write_drive(args.csv, w, wd, args.fs)
     print(
-        f"wrote {args.out}: {w.size} samples at {args.fs} Hz ({what}); peak stroke "
+        f"wrote {args.csv}: {w.size} samples at {args.fs} Hz ({what}); peak stroke "
         f"{pre.peak_stroke_m * 1e3:.1f} mm, velocity {pre.peak_velocity_mps:.3f} m/s"
     )
     return 0
 
 
 def _csv_record(path: Path, channel: str) -> Any:
-    """A ``vbench simulate --out`` CSV (or any CSV with t_s, w_m and the channel's column)."""
+    """A ``vbench simulate --csv`` CSV (or any CSV with t_s, w_m and the channel's column)."""
     cols = read_columns(path, "run")
     col = CHANNELS[channel_name(channel)][0]
     for c in ("t_s", "w_m", col):
@@ -192,12 +236,12 @@ def load_records(paths: list[Path], channel: str) -> list[Any]:
 
 def cmd_identify(args: argparse.Namespace) -> int:
     """``vbench drive identify``."""
-    _new_file(args.out)
+    _new_file(args.frf_out)
     frf = identify(load_records(args.runs, args.response), channel_name(args.response), args.seg_s)
-    save_frf(frf, args.out)
+    save_frf(frf, args.frf_out)
     good = frf.f_hz[frf.coherence > 0.9]
     rep = {
-        "frf": str(args.out),
+        "frf": str(args.frf_out),
         "channel": frf.channel,
         "unit": frf.unit,
         "fs_hz": frf.fs_hz,
@@ -211,7 +255,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
         span = rep["coherence_above_0.9_hz"]
         where = f"{span[0]:g}-{span[1]:g} Hz" if span else "nowhere"
         print(
-            f"wrote {args.out}: H1 setpoint -> {frf.channel} {frf.unit}, {frf.n_segments} "
+            f"wrote {args.frf_out}: H1 setpoint -> {frf.channel} {frf.unit}, {frf.n_segments} "
             f"segments from {len(args.runs)} run(s); coherence > 0.9 within {where}"
         )
     return 0
@@ -342,6 +386,17 @@ def _setup(args: argparse.Namespace) -> tuple[str, np.ndarray, Iteration, Any, A
     return channel, target, it, env, limits, bench
 
 
+def iteration_line(k: int, error: float, iterations: int, t0: float, now: float) -> str:
+    """``iteration k/N: ... error (elapsed, ETA at most ...)``: the ETA is to the last drive
+    ``--iterations`` allows, at the pace since ``t0`` (s); the goal may stop it sooner."""
+    left = remaining_s((t0, 0), k + 1, iterations, now)
+    eta = f", ETA at most {fmt_duration(left)}" if left is not None and k + 1 < iterations else ""
+    return (
+        f"iteration {k}/{iterations - 1}: relative RMS error {error:.4f} "
+        f"({fmt_duration(now - t0)}{eta})"
+    )
+
+
 def _play_all(
     args: argparse.Namespace, it: Iteration, channel: str, env: Any, limits: Any, bench: Any
 ) -> tuple[list[dict[str, Any]], list[np.ndarray]]:
@@ -349,6 +404,7 @@ def _play_all(
     rows: list[dict[str, Any]] = []
     responses: list[np.ndarray] = []
     k = 0
+    t0 = time.monotonic()
     while True:
         path = write_drive(args.out / f"drive_{k}.csv", it.displacement(k), it.velocity(k), args.fs)
         drive = load_drive(path, args.fs)  # the file, as the road node will read it
@@ -371,7 +427,8 @@ def _play_all(
             {"rms_error": it.errors[-1], "drive": str(path), "bag": bag, "sha256": drive.sha256}
         )
         if not args.json:
-            print(f"iteration {k}: relative RMS error {it.errors[-1]:.4f}", file=sys.stderr)
+            line = iteration_line(k, it.errors[-1], args.iterations, t0, time.monotonic())
+            print(line, file=sys.stderr)
         if not more:
             break
         k += 1
@@ -417,7 +474,8 @@ def _report(
     best_y: np.ndarray,
     rows: list[dict[str, Any]],
 ) -> dict[str, Any]:
-    """Write errors.csv, report.md and the overlay figures; return the JSON summary."""
+    """Write errors.csv, report.md and its figures (errors.png, overlay.png); return the JSON
+    summary."""
     fs = args.fs
     f, p_t = psd(target, fs, PSD_SEG_S)
     _, p_y = psd(best_y, fs, PSD_SEG_S)
@@ -429,7 +487,9 @@ def _report(
     (args.out / "errors.csv").write_text(
         "iteration,rms_error\n" + "".join(f"{i},{e:.6f}\n" for i, e in enumerate(it.errors))
     )
-    fig = _figures(args.out, target, best_y, fs, f, p_t, p_y, channel)
+    overlay, err_png = _figures(
+        args.out, target, best_y, fs, (f, p_t, p_y), channel, it.errors, best, args.goal
+    )
     unit = CHANNELS[channel][1]
     md = [
         f"# Drive iteration: {args.suspension}, target {args.target.name} ({channel}, {unit})",
@@ -447,7 +507,16 @@ def _report(
         f"PSD of the response against the target over {PSD_BAND_HZ[0]:g}-{PSD_BAND_HZ[1]:g} "
         f"Hz: within {abs(db[i_db]):.2f} dB (largest at {f[sel][i_db]:.3g} Hz).",
         "",
-        f"![overlay]({fig.name})",
+        f"![Relative RMS error against iteration]({err_png.name})",
+        "",
+        f"*Figure 1. Relative RMS error of each drive's response against the target; the dashed "
+        f"line is the goal ({args.goal:g}), the square the best drive ({best}).*",
+        "",
+        f"![Target and response]({overlay.name})",
+        "",
+        f"*Figure 2. Target and the best drive's response: the whole record, a {ZOOM_S:g} s "
+        f"window around the target's largest excursion (shaded above), and their PSDs with the "
+        f"compared band ({PSD_BAND_HZ[0]:g}-{PSD_BAND_HZ[1]:g} Hz) shaded.*",
         "",
     ]
     report = args.out / "report.md"
@@ -469,38 +538,85 @@ def _report(
     }
 
 
+ZOOM_S = 5.0
+"""Length of the overlay's zoomed window (s): centred on the target's largest excursion."""
+
+
+def zoom_window(target: np.ndarray, fs: int, length_s: float = ZOOM_S) -> tuple[int, int]:
+    """Sample range [i0, i1) of the overlay's zoomed window: ``length_s`` (at most the record)
+    centred on the target's largest excursion from its mean, kept inside the record."""
+    n = min(target.size, max(1, round(length_s * fs)))
+    centre = int(np.argmax(np.abs(target - target.mean())))
+    i0 = min(max(0, centre - n // 2), target.size - n)
+    return i0, i0 + n
+
+
 def _figures(
     out: Path,
     target: np.ndarray,
     y: np.ndarray,
     fs: int,
-    f: np.ndarray,
-    p_t: np.ndarray,
-    p_y: np.ndarray,
+    spectra: tuple[np.ndarray, np.ndarray, np.ndarray],
     channel: str,
-) -> Path:
+    errors: list[float],
+    best: int,
+    goal: float,
+) -> tuple[Path, Path]:
+    """``overlay.png`` (the whole record, a zoomed window and the spectra, labelled) and
+    ``errors.png`` (relative RMS error against iteration, with the goal)."""
     # matplotlib is heavy: imported only when the figures are drawn
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    f, p_t, p_y = spectra
     unit = CHANNELS[channel][1]
     t = np.arange(target.size) / fs
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 7))
-    ax1.plot(t, target - target.mean(), lw=0.7, label="target")
-    ax1.plot(t, y - y.mean(), lw=0.7, alpha=0.8, label="response (best drive)")
-    ax1.set(xlabel="t (s)", ylabel=f"{channel} ({unit})", title="time history")
-    ax1.legend(loc="upper right")
+    yt, yy = target - target.mean(), y - y.mean()
+    i0, i1 = zoom_window(target, fs)
+    fig, (ax1, ax2, ax3) = plt.subplots(3, 1, figsize=(9, 10))
+    ax1.plot(t, yt, lw=0.6, label="target")
+    ax1.plot(t, yy, lw=0.6, alpha=0.8, label=f"response to drive {best} (best)")
+    ax1.axvspan(t[i0], t[i1 - 1], color="grey", alpha=0.2, label="zoomed below")
+    ax1.set(xlabel="t (s)", ylabel=f"{channel} ({unit})", title="Time history, whole record")
+    ax1.legend(loc="upper right", fontsize=8)
+    ax2.plot(t[i0:i1], yt[i0:i1], lw=1.0, label="target")
+    ax2.plot(t[i0:i1], yy[i0:i1], lw=1.0, ls="--", label=f"response to drive {best} (best)")
+    ax2.set(
+        xlabel="t (s)",
+        ylabel=f"{channel} ({unit})",
+        title=f"Zoom: {t[i1 - 1] - t[i0]:.1f} s around the target's largest excursion",
+    )
+    ax2.legend(loc="upper right", fontsize=8)
     sel = (f > 0) & (f <= 30)
-    ax2.semilogy(f[sel], p_t[sel], label="target")
-    ax2.semilogy(f[sel], p_y[sel], label="response (best drive)", alpha=0.8)
-    for edge in PSD_BAND_HZ:
-        ax2.axvline(edge, color="grey", lw=0.5)
-    ax2.set(xlabel="f (Hz)", ylabel=f"PSD ({unit})^2/Hz", title="PSD")
-    ax2.legend(loc="upper right")
+    ax3.semilogy(f[sel], p_t[sel], label="target PSD")
+    ax3.semilogy(f[sel], p_y[sel], alpha=0.8, label=f"response PSD (drive {best})")
+    ax3.axvspan(*PSD_BAND_HZ, color="grey", alpha=0.12, label="compared band")
+    ax3.set(
+        xlabel="f (Hz)",
+        ylabel=f"PSD ({unit})²/Hz",
+        title=f"Spectra (Welch, {PSD_SEG_S:g} s segments)",
+    )
+    ax3.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
-    path = out / "overlay.png"
-    fig.savefig(path, dpi=110)
+    overlay = out / "overlay.png"
+    fig.savefig(overlay, dpi=110)
     plt.close(fig)
-    return path
+    fig, ax = plt.subplots(figsize=(7, 4))
+    k = np.arange(len(errors))
+    ax.semilogy(k, errors, "o-", label="relative RMS error")
+    ax.semilogy([best], [errors[best]], "s", ms=10, mfc="none", label=f"best (drive {best})")
+    ax.axhline(goal, color="k", ls="--", lw=0.8, label=f"goal {goal:g}")
+    ax.set(
+        xlabel="iteration (drive)",
+        ylabel="relative RMS error (-)",
+        title="Error against iteration",
+        xticks=k,
+    )
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    err_png = out / "errors.png"
+    fig.savefig(err_png, dpi=110)
+    plt.close(fig)
+    return overlay, err_png

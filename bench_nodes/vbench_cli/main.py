@@ -10,20 +10,11 @@ import importlib
 import os
 import sys
 from collections.abc import Sequence
-from typing import NoReturn
 
 from vbench_core import run_metadata
 from vbench_core.errors import VbenchError
 from vbench_core.exitcodes import EXIT_BAD_INPUT, EXIT_BROKEN_PIPE, EXIT_INTERRUPTED
-
-
-class OneLineParser(argparse.ArgumentParser):
-    """An ArgumentParser whose usage errors are one line and exit code 2."""
-
-    def error(self, message: str) -> NoReturn:
-        """Print ``vbench <cmd>: error: message`` and exit 2."""
-        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
-
+from vbench_core.grammar import OneLineParser
 
 COMMANDS = ("road", "simulate", "run", "compare", "optimise", "view", "replay", "drive", "bench")
 """The subcommands, in the order of ``vbench --help``: each a module ``vbench_cli.<name>``

@@ -30,6 +30,8 @@ from analysis.design.compromise import TYRE_TOLERANCE, compromise, kmeans, norma
 from analysis.design.problem_spec import VARIABLES, ProblemSpec, check_spec, load_problem_spec
 from analysis.design.result import OptimisationError, Result
 from vbench_core.errors import ConfigError, VbenchError
+from vbench_core.eta import fmt_duration, remaining_s
+from vbench_core.grammar import example, renamed
 
 OUTPUTS = ("front.csv", "front.png", "clusters.csv", "chosen.yaml")
 CHECKPOINT = "resume.npz"
@@ -42,11 +44,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     osub = opt.add_subparsers(
         dest="problem", required=True, parser_class=type(opt), metavar="{suspension,bench-zdt}"
     )
-    p = osub.add_parser("suspension", help="hydro-pneumatic strut, Table 3 on class D, 40 km/h")
-    p.add_argument("--pop", type=int, default=200, help="population size (default 200)")
-    p.add_argument("--generations", type=int, default=200, help="generations (default 200)")
+    p = osub.add_parser(
+        "suspension",
+        help="hydro-pneumatic strut, Table 3 on class D, 40 km/h",
+        epilog=example(
+            "vbench optimise suspension --pop-size 40 --generations 20 --workers 2 --out study/"
+        ),
+    )
+    p.add_argument("--pop-size", type=int, default=200, help="population size")
+    renamed(p, "--pop", "--pop-size N")
+    p.add_argument("--generations", type=int, default=200, help="generations")
     p.add_argument("--out", type=Path, required=True, help="output folder")
-    p.add_argument("--seed", type=int, default=1, help="optimiser seed (default 1)")
+    p.add_argument("--seed", type=int, default=1, help="optimiser seed")
     p.add_argument(
         "--algorithm",
         choices=("improved", "nsga2"),
@@ -132,8 +141,10 @@ def cmd_bench_zdt(args: argparse.Namespace) -> int:
 
 
 def _check_args(args: argparse.Namespace) -> None:
-    if args.pop < 4:
-        raise ConfigError(f"--pop must be >= 4 (a population to sort and select), got {args.pop}")
+    if args.pop_size < 4:
+        raise ConfigError(
+            f"--pop-size must be >= 4 (a population to sort and select), got {args.pop_size}"
+        )
     if args.generations < (0 if args.resume is not None else 1):
         raise ConfigError(
             f"--generations must be >= 1 (0 only with --resume: no generation would choose "
@@ -221,8 +232,8 @@ def cmd_suspension(args: argparse.Namespace) -> int:
             why = f"it is a run of problem {saved.problem!r}, not {nproblem.name!r} (this set-up)"
         elif saved.algorithm != args.algorithm:
             why = f"it is a run of algorithm {saved.algorithm!r}, not {args.algorithm!r}"
-        elif saved.pop_size != args.pop:
-            why = f"it has population {saved.pop_size}, not --pop {args.pop}"
+        elif saved.pop_size != args.pop_size:
+            why = f"it has population {saved.pop_size}, not --pop-size {args.pop_size}"
         elif saved.survival != args.survival:
             why = f"it is a run with survival {saved.survival!r}, not {args.survival!r}"
         if why:
@@ -244,20 +255,27 @@ def cmd_suspension(args: argparse.Namespace) -> int:
         f"{', '.join(f'{v:g}' for v in r.speeds_kmh)} km/h, sprung mass "
         f"{', '.join(f'{m:g}' for m in masses)} kg, {r.duration_s:g} s at {r.fs_hz} Hz "
         f"(seeds {', '.join(map(str, r.seeds))}), {args.algorithm} ({args.survival}), "
-        f"pop {args.pop}, {args.generations} generations, {where}; "
+        f"pop {args.pop_size}, {args.generations} generations, {where}; "
         f"hp_original: {_fmt_f(ref_f)}",
         flush=True,
     )
+
+    first: list[tuple[float, float]] = []  # (wall time, generation) of the first line: the pace
 
     def progress(res: Result) -> None:
         _save_atomic(res, ckpt)
         hv = so.normalised_hypervolume(res.F, res.G, ref_f)
         n_feas = int(np.sum(np.all(res.G <= 0.0, axis=1)))
         evals = int(res.history.evaluations[-1])
+        now = time.perf_counter()
+        if not first:
+            first.append((now, res.generation))
+        left = remaining_s(first[0], res.generation, res.generations, now)
+        eta = f"  ETA {fmt_duration(left)}" if left is not None and left > 0 else ""
         print(
             f"gen {res.generation:4d}/{res.generations}  evals {evals:6d}  HV {hv:.5f}"
             f"  front {res.n_front:3d}  feasible {n_feas}/{len(res.F)}"
-            f"  {time.perf_counter() - t0:7.1f} s",
+            f"  {now - t0:7.1f} s{eta}",
             flush=True,
         )
 
@@ -266,7 +284,7 @@ def cmd_suspension(args: argparse.Namespace) -> int:
             res = nsga2.minimize(
                 nproblem,
                 algorithm=args.algorithm,
-                pop_size=args.pop,
+                pop_size=args.pop_size,
                 generations=args.generations,
                 seed=args.seed,
                 pc=0.9,

@@ -9,14 +9,19 @@ from pathlib import Path
 
 from bench_nodes import replay as node
 from vbench_core.errors import ConfigError
+from vbench_core.grammar import example
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``vbench replay``: runs the replay node (bench_nodes.replay) in this process, with
     these flags as its ROS parameters."""
-    p = sub.add_parser("replay", help="republish a bag's messages with their recorded timing")
+    p = sub.add_parser(
+        "replay",
+        help="republish a bag's messages with their recorded timing",
+        epilog=example("vbench replay bags/reference/hp_original --rate 2 --clock"),
+    )
     p.add_argument("bag", type=Path, help="bag folder or .mcap")
-    p.add_argument("--rate", type=float, default=1.0, help="speed factor (default 1)")
+    p.add_argument("--rate", type=float, default=1.0, help="speed factor")
     p.add_argument("--loop", action="store_true", help="repeat until Ctrl-C")
     p.add_argument(
         "--topics",
@@ -37,9 +42,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         type=int,
         default=0,
         metavar="N",
-        help="wait until every topic has N subscribers (default 0)",
+        help="wait until every topic has N subscribers",
     )
-    p.add_argument("--wait-timeout-s", type=float, default=30.0, help="for --wait-subscribers")
+    p.add_argument(
+        "--wait-timeout-s", type=float, default=30.0, help="how long --wait-subscribers waits"
+    )
     p.add_argument(
         "--to-actuator",
         action="store_true",

@@ -14,6 +14,7 @@ from analysis.road_plot import plot_road_psd
 from vbench_core import envelope, iso8608
 from vbench_core.errors import ConfigError, VbenchError
 from vbench_core.exitcodes import EXIT_PREFLIGHT_FAILED
+from vbench_core.grammar import example, renamed
 from vbench_core.playback import played
 from vbench_core.road import (
     METHODS,
@@ -33,24 +34,24 @@ def add_road_args(p: argparse.ArgumentParser, *, fs: bool = True, required: bool
     g = p.add_argument_group("road")
     g.add_argument("--class", "--road", dest="road_class", metavar="A-H", help="ISO 8608 class")
     g.add_argument("--gd-n0", type=float, metavar="M3", help="custom Gd(n0) in m^3 (not --class)")
-    g.add_argument("--waviness", type=float, default=2.0, help="ISO exponent w (default 2)")
+    g.add_argument("--waviness", type=float, default=2.0, help="ISO exponent w")
     g.add_argument("--speed-kmh", type=float, required=required, help="vehicle speed (km/h)")
     g.add_argument("--duration-s", type=float, required=required, help="stationary record (s)")
-    g.add_argument("--seed", type=int, default=1, help="road seed (default 1)")
+    g.add_argument("--seed", type=int, default=1, help="road seed")
     g.add_argument("--method", choices=METHODS, default="spectral", help="generator")
-    g.add_argument("--highpass-hz", type=float, help="zero-phase 2nd-order high-pass corner")
     g.add_argument(
-        "--band-lo", type=float, default=iso8608.BAND_CPM[0], help="band low limit (cycles/m)"
+        "--highpass-hz",
+        type=float,
+        help="zero-phase 2nd-order high-pass corner (Hz; default: none)",
     )
-    g.add_argument(
-        "--band-hi", type=float, default=iso8608.BAND_CPM[1], help="band high limit (cycles/m)"
-    )
+    g.add_argument("--band-lo", type=float, default=iso8608.BAND_CPM[0], help="band low limit")
+    g.add_argument("--band-hi", type=float, default=iso8608.BAND_CPM[1], help="band high limit")
     if fs:
-        g.add_argument("--fs", type=int, default=1000, help="sample rate (Hz, default 1000)")
+        g.add_argument("--fs", type=int, default=1000, help="sample rate")
     a = p.add_argument_group("actuator")
     a.add_argument("--envelope", type=Path, help="envelope YAML (default: shipped)")
-    a.add_argument("--ramp-in-s", type=float, default=2.0, help="raised-cosine ramp-in (s)")
-    a.add_argument("--ramp-out-s", type=float, default=2.0, help="raised-cosine ramp-out (s)")
+    a.add_argument("--ramp-in-s", type=float, default=2.0, help="raised-cosine ramp-in")
+    a.add_argument("--ramp-out-s", type=float, default=2.0, help="raised-cosine ramp-out")
 
 
 def spec_from_args(args: argparse.Namespace) -> RoadSpec:
@@ -89,14 +90,29 @@ def register(sub: Any) -> None:
     """Add the ``road`` command group."""
     road = sub.add_parser("road", help="ISO 8608 road profiles: check and export")
     rsub = road.add_subparsers(dest="road_command", required=True, parser_class=type(road))
-    chk = rsub.add_parser("check", help="check a road against ISO 8608 and the actuator envelope")
+    chk = rsub.add_parser(
+        "check",
+        help="check a road against ISO 8608 and the actuator envelope",
+        epilog=example(
+            "vbench road check --class D --speed-kmh 15 --duration-s 60 --highpass-hz 0.1 "
+            "--plot road.png"
+        ),
+    )
     add_road_args(chk)
     chk.add_argument("--json", action="store_true", help="machine-readable result on stdout")
-    chk.add_argument("--plot", type=Path, help="write a PSD plot (PNG)")
+    chk.add_argument("--plot", type=Path, metavar="PNG", help="write a PSD plot (PNG)")
     chk.set_defaults(func=cmd_check)
-    gen = rsub.add_parser("generate", help="export a drive profile as CSV (t_s,w_m,w_dot_mps)")
+    gen = rsub.add_parser(
+        "generate",
+        help="export a drive profile as CSV (t_s,w_m,w_dot_mps)",
+        epilog=example(
+            "vbench road generate --class D --speed-kmh 10 --duration-s 200 --highpass-hz 0.1 "
+            "--csv road.csv"
+        ),
+    )
     add_road_args(gen)
-    gen.add_argument("--out", type=Path, required=True, help="CSV file to write")
+    gen.add_argument("--csv", type=Path, required=True, metavar="FILE", help="CSV file to write")
+    renamed(gen, "--out", "--csv FILE (--out names a folder in every command)")
     gen.add_argument("--with-ramps", action="store_true", help="add ramp-in and ramp-out")
     gen.add_argument("--force", action="store_true", help="overwrite an existing file")
     gen.set_defaults(func=cmd_generate)
@@ -258,9 +274,9 @@ def cmd_generate(args: argparse.Namespace) -> int:
     """``vbench road generate``: the drive file, refused if it fails pre-flight."""
     spec = spec_from_args(args)
     _check_seed(args.seed)
-    out: Path = args.out
+    out: Path = args.csv
     if out.is_dir():  # --force overwrites a file, never a folder
-        raise ConfigError(f"--out '{out}' is a folder: give the drive file's name (a .csv)")
+        raise ConfigError(f"--csv '{out}' is a folder: give the drive file's name (a .csv)")
     if out.exists() and not args.force:
         raise VbenchError(f"'{out}' exists; refusing to overwrite it (use --force)")
     if not out.parent.is_dir():

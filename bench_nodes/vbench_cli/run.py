@@ -13,7 +13,7 @@ from typing import Any
 
 from analysis import rerun_view
 from analysis.bag_indicators import bag_metrics
-from bench_nodes.runner import RunSpec, execute, fmt_duration, progress_line
+from bench_nodes.runner import RunSpec, execute, progress_line
 from vbench_bag.recover import recover
 from vbench_cli.road import add_road_args, refuse_road_with_drive, spec_from_args
 from vbench_cli.simulate import specimen_line
@@ -21,7 +21,9 @@ from vbench_core import contract, envelope, iso8608, run_metadata
 from vbench_core.campaign import campaign_runs, load_campaign
 from vbench_core.drive import load_drive, require_drive
 from vbench_core.errors import ConfigError, VbenchError
+from vbench_core.eta import fmt_duration
 from vbench_core.exitcodes import outcome_exit
+from vbench_core.grammar import OneLineParser, example, renamed
 from vbench_core.playback import played, ramp_samples
 from vbench_core.road import generate, make_spec
 from vbench_core.safety import load_limits
@@ -35,17 +37,35 @@ from vbench_physics.vehicle import load_actuator, load_vehicle
 
 def register(sub: Any) -> None:
     """Add the ``run``, ``campaign`` and ``bag`` commands."""
-    r = sub.add_parser("run", help="run the bench: drive the actuator, watch limits, record")
+    r = sub.add_parser(
+        "run",
+        help="run the bench: drive the actuator, watch limits, record",
+        epilog=example(
+            "vbench run --suspension hp_original --road D --speed-kmh 15 --duration-s 30 "
+            "--highpass-hz 0.1 --seed 1 --out bags/mine"
+        ),
+    )
     _run_command_args(r)
     r.set_defaults(func=cmd_run)
-    c = sub.add_parser("campaign", help="run every run of a campaign YAML in turn")
+    c = sub.add_parser(
+        "campaign",
+        help="run every run of a campaign YAML in turn",
+        epilog=example("vbench campaign ros_ws/campaigns/paper_table9.yaml --out bags/"),
+    )
     c.add_argument("campaign", type=Path, help="campaign YAML (see ros_ws/campaigns/)")
     c.add_argument("--out", type=Path, default=Path("bags"), help="folder for the campaign")
     _run_args(c)
     c.set_defaults(func=cmd_campaign)
     b = sub.add_parser("bag", help="bag tools")
     bsub = b.add_subparsers(dest="bag_command", required=True, parser_class=type(b))
-    rec = bsub.add_parser("recover", help="check a bag and repair it after a crash or damage")
+    rec = bsub.add_parser(
+        "recover",
+        help="check a bag and repair it after a crash or damage",
+        description="Check a bag and repair it after a crash or damage: the verdict per topic "
+        "(kept, lost), exit 0 when intact or repaired, 2 when it cannot be recovered. A repair "
+        "writes beside the damaged file; nothing the bag holds is overwritten.",
+        epilog=example("vbench bag recover bags/mine/hp_original_D_15kmh_s1_20261224-080000"),
+    )
     rec.add_argument(
         "bag", type=Path, help="a bag folder (metadata.yaml and its .mcap files) or one .mcap file"
     )
@@ -74,7 +94,7 @@ def _run_command_args(r: argparse.ArgumentParser) -> None:
 def run_parser(prog: str = "vbench run") -> argparse.ArgumentParser:
     """A parser of ``vbench run``'s arguments alone (``bench check --move`` plays its motion
     as a run)."""
-    p = argparse.ArgumentParser(prog=prog)
+    p = OneLineParser(prog=prog)
     _run_command_args(p)
     return p
 
@@ -130,11 +150,12 @@ def _run_args(p: argparse.ArgumentParser) -> None:
         "%(default)s: localhost only; 0.0.0.0 lets the network watch)",
     )
     g.add_argument(
-        "--rerun-save",
+        "--rrd",
         type=Path,
-        metavar="FILE.rrd",
-        help="write the live Rerun stream to an .rrd instead",
+        metavar="FILE",
+        help="write the live Rerun stream to this .rrd file instead of a viewer",
     )
+    renamed(p, "--rerun-save", "--rrd FILE")
 
 
 def prepare(args: argparse.Namespace, suspension: str, bag: Path, spec: Any) -> RunSpec:
@@ -287,7 +308,7 @@ def configure_network(args: argparse.Namespace) -> str:
 
 def _rerun_params(args: argparse.Namespace, name: str, veh: Any, sen: Any) -> dict | None:
     """The live bridge's parameters, or None; starts (or reuses) a local viewer when asked."""
-    if args.rerun is None and args.rerun_save is None:
+    if args.rerun is None and args.rrd is None:
         return None
     params = {
         "name": name,
@@ -295,10 +316,10 @@ def _rerun_params(args: argparse.Namespace, name: str, veh: Any, sen: Any) -> di
         "rod_offset_m": sen.rod_offset_m,
         "tyre_stiffness_n_per_m": veh.tyre_stiffness_n_per_m,
     }
-    if args.rerun_save is not None:
-        if args.rerun_save.exists():
-            raise VbenchError(f"'{args.rerun_save}' exists; refusing to overwrite it")
-        return {**params, "save": str(args.rerun_save.resolve())}
+    if args.rrd is not None:
+        if args.rrd.exists():
+            raise VbenchError(f"'{args.rrd}' exists; refusing to overwrite it")
+        return {**params, "save": str(args.rrd.resolve())}
     if args.rerun == "rerun+http://127.0.0.1:9876/proxy":
         # a ViewerError (no display) is one line, exit 2
         rerun_view.spawn_viewer(rerun_view.viewer_executable(), bind=args.rerun_bind)

@@ -15,6 +15,7 @@ from vbench_cli.road import add_road_args, refuse_road_with_drive, spec_from_arg
 from vbench_core import envelope
 from vbench_core.drive import check_drive, load_drive, require_drive
 from vbench_core.errors import ConfigError, VbenchError
+from vbench_core.grammar import example, renamed
 from vbench_core.indicators import analysis_window, from_sensors, from_states, spring_tyre_load
 from vbench_core.playback import played, ramp_samples
 from vbench_core.road import generate
@@ -27,7 +28,14 @@ from vbench_physics.vehicle import Vehicle, load_actuator, load_vehicle
 
 def register(sub: Any) -> None:
     """Add the ``simulate`` command."""
-    p = sub.add_parser("simulate", help="run the simulated bench offline (no ROS)")
+    p = sub.add_parser(
+        "simulate",
+        help="run the simulated bench offline (no ROS)",
+        epilog=example(
+            "vbench simulate --suspension hp_original --road D --speed-kmh 15 --duration-s 200 "
+            "--highpass-hz 0.1 --csv run.csv"
+        ),
+    )
     p.add_argument("--suspension", required=True, help="shipped name or YAML path")
     p.add_argument("--vehicle", type=Path, help="vehicle YAML (default: Table 1)")
     p.add_argument(
@@ -36,12 +44,22 @@ def register(sub: Any) -> None:
         help="the sprung mass (kg) instead of the vehicle's, or 'empty' for its "
         "empty_sprung_mass_kg (the empty tank, 1650 kg shipped)",
     )
-    p.add_argument("--actuator", choices=("servo", "ideal"), help="actuator model override")
+    p.add_argument(
+        "--actuator",
+        choices=("servo", "ideal"),
+        help="actuator model override (default: the actuator YAML's)",
+    )
     p.add_argument("--actuator-config", type=Path, help="actuator YAML (default: shipped)")
     p.add_argument("--sensors", type=Path, help="sensors YAML (default: shipped)")
-    p.add_argument("--settle-s", type=float, default=5.0, help="settle time excluded (s)")
+    p.add_argument(
+        "--settle-s",
+        type=float,
+        default=5.0,
+        help="time after the ramp-in left out of the analysis window",
+    )
     p.add_argument("--json", action="store_true", help="machine-readable result on stdout")
-    p.add_argument("--out", type=Path, help="write the time histories as CSV")
+    p.add_argument("--csv", type=Path, metavar="FILE", help="write the time histories as CSV")
+    renamed(p, "--out", "--csv FILE (--out names a folder in every command)")
     p.add_argument("--drive", type=Path, help="play this drive file instead of a road")
     add_road_args(p, required=False)
     p.set_defaults(func=cmd_simulate)
@@ -69,13 +87,13 @@ def with_sprung_mass(veh: Vehicle, given: str | None) -> Vehicle:
 
 
 def run_simulation(args: argparse.Namespace) -> dict[str, Any]:
-    """Everything ``vbench simulate`` reports (and writes, with --out)."""
+    """Everything ``vbench simulate`` reports (and writes, with --csv)."""
     refuse_road_with_drive(args)
     spec = None if args.drive else spec_from_args(args)
     if args.seed < 0:
         raise ConfigError(f"--seed must be >= 0, got {args.seed}")
-    if args.out is not None and args.out.exists():
-        raise VbenchError(f"'{args.out}' exists; refusing to overwrite it")
+    if args.csv is not None and args.csv.exists():
+        raise VbenchError(f"'{args.csv}' exists; refusing to overwrite it")
     veh = with_sprung_mass(load_vehicle(args.vehicle), args.sprung_mass_kg)
     act = load_actuator(args.actuator_config, args.actuator)
     sen = load_sensors(args.sensors)
@@ -137,9 +155,9 @@ def run_simulation(args: argparse.Namespace) -> dict[str, Any]:
         "preflight_ok": pre.ok,
         **limits.from_response(susp, veh, r).as_dict(),
     }
-    if args.out is not None:
-        _write_csv(args.out, r, args.fs)
-        report["csv"] = str(args.out)
+    if args.csv is not None:
+        _write_csv(args.csv, r, args.fs)
+        report["csv"] = str(args.csv)
     return report
 
 

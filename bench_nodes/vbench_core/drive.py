@@ -1,7 +1,7 @@
 """Drive files: any actuator signal, read, resampled to the bench rate, checked and played.
 
 Pure numpy/scipy, no ROS. A drive file is a CSV with a header: ``t_s``, ``w_m`` and optionally
-``w_dot_mps`` (other columns are ignored, so a ``vbench simulate --out`` file plays its ``w_m``).
+``w_dot_mps`` (other columns are ignored, so a ``vbench simulate --csv`` file plays its ``w_m``).
 Without ``w_dot_mps`` the velocity is ``np.gradient(w, 1 / fs)``, the same differentiation that
 pre-flight applies to the velocity to get the acceleration.
 

@@ -5,7 +5,7 @@
 # high-pass lowers it) exceeds the servo valve's 1.387 m/s no-load velocity (envelope.yaml).
 # The actuator alone could play 32 km/h for seed 1 (33-35 km/h fail the valve's force-velocity
 # limit). The specimens bind first. With issue 10's corrected strut (re-checked with
-# `vbench simulate ... --out`, wire_m and rod_m) the hydro-pneumatic units travel at most
+# `vbench simulate ... --csv`, wire_m and rod_m) the hydro-pneumatic units travel at most
 # 60-64 mm at 32 km/h, but the air spring rides on its +/-100 mm end stops at every speed from
 # 26 to 32 km/h (peak travel 110-111 mm, of the supervisor's 115 mm trip) and its tyre unloads
 # more with speed: peak tyre extension 27.8 mm at 26 km/h, 31.6 at 28, 33.8 at 30, 38.9 at 32

@@ -80,7 +80,16 @@ def test_cli_workers_write_the_same_front_as_in_process(
 ) -> None:
     cfg = tmp_path / "problem.yaml"
     cfg.write_text("road:\n  duration_s: 8.0\n  seeds: [3]\n")
-    common = ["optimise", "suspension", "--config", str(cfg), "--pop", "20", "--generations", "3"]
+    common = [
+        "optimise",
+        "suspension",
+        "--config",
+        str(cfg),
+        "--pop-size",
+        "20",
+        "--generations",
+        "3",
+    ]
     assert main([*common, "--out", str(tmp_path / "A")]) == 0
     assert main([*common, "--workers", "2", "--out", str(tmp_path / "B")]) == 0
     out = capsys.readouterr().out
@@ -102,7 +111,7 @@ def test_cli_refuses_a_scheduler_that_does_not_answer(
             "suspension",
             "--config",
             str(cfg),
-            "--pop",
+            "--pop-size",
             "8",
             "--generations",
             "1",
@@ -116,7 +125,9 @@ def test_cli_refuses_a_scheduler_that_does_not_answer(
     assert rc == 2
     assert len(err.splitlines()) == 1
     assert "Could not connect to the Dask scheduler 'tcp://127.0.0.1:9'" in err
-    rc = main(["optimise", "suspension", "--pop", "8", "--workers", "0", "--out", str(tmp_path)])
+    rc = main(
+        ["optimise", "suspension", "--pop-size", "8", "--workers", "0", "--out", str(tmp_path)]
+    )
     assert rc == 2 and "--workers must be >= 1" in capsys.readouterr().err
 
 

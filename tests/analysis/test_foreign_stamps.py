@@ -353,7 +353,7 @@ def test_view_answers_in_one_line_and_plots_only_the_runs_own_samples(
     from tests.analysis.test_rerun_view import read_rrd
 
     out = tmp_path / "x.rrd"
-    r = vbench("view", str(bags[case]), "--save", str(out))
+    r = vbench("view", str(bags[case]), "--rrd", str(out))
     assert "Traceback" not in r.stderr, r.stderr
     _, _, want = CASES[case]
     if isinstance(want, str):

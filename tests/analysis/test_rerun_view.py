@@ -124,7 +124,7 @@ def test_view_save_writes_the_documented_entities(
     bags: list[Path], tmp_path: Path, decimate: int
 ) -> None:
     out = tmp_path / "view.rrd"
-    args = ["view", *map(str, bags), "--save", str(out)]
+    args = ["view", *map(str, bags), "--rrd", str(out)]
     r = vbench(*args, *(["--decimate", str(decimate)] if decimate != 1 else []))
     assert r.returncode == 0, r.stderr
     rows, times, static, n_blueprints = read_rrd(out)
@@ -214,7 +214,7 @@ def test_bad_bag_is_one_line_exit_2(tmp_path: Path, kind: str) -> None:
     bag = tmp_path / "x.mcap"
     if kind == "empty":
         bag.write_bytes(b"")
-    r = vbench("view", str(bag), "--save", str(tmp_path / "out.rrd"))
+    r = vbench("view", str(bag), "--rrd", str(tmp_path / "out.rrd"))
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("vbench: error:"), r.stderr
@@ -227,7 +227,7 @@ def test_no_display_is_one_line_exit_2(bags: list[Path]) -> None:
     r = vbench("view", str(bags[0]), env=env)
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1 and "display" in lines[0] and "--save" in lines[0], r.stderr
+    assert len(lines) == 1 and "display" in lines[0] and "--rrd" in lines[0], r.stderr
 
 
 def test_viewer_that_cannot_open_a_window_is_reported(monkeypatch: pytest.MonkeyPatch) -> None:

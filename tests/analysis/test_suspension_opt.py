@@ -365,8 +365,10 @@ def assert_one_line_error(rc: int, err: str, pattern: str) -> None:
 def test_cli_refuses_an_empty_population(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    rc, _, err = vb(capsys, "optimise", "suspension", "--pop", "0", "--out", str(tmp_path / "o"))
-    assert_one_line_error(rc, err, "--pop must be >= 4")
+    rc, _, err = vb(
+        capsys, "optimise", "suspension", "--pop-size", "0", "--out", str(tmp_path / "o")
+    )
+    assert_one_line_error(rc, err, "--pop-size must be >= 4")
     assert not (tmp_path / "o").exists()
 
 
@@ -401,7 +403,7 @@ def test_cli_refuses_a_resume_file_of_another_problem(
         "suspension",
         "--config",
         str(short_config(tmp_path)),
-        "--pop",
+        "--pop-size",
         "8",
         "--resume",
         str(ckpt),
@@ -449,7 +451,7 @@ def test_cli_run_writes_everything_refuses_overwrite_and_resumes(
         "suspension",
         "--config",
         cfg,
-        "--pop",
+        "--pop-size",
         "8",
         "--generations",
         "2",
@@ -477,7 +479,7 @@ def test_cli_run_writes_everything_refuses_overwrite_and_resumes(
         "suspension",
         "--config",
         cfg,
-        "--pop",
+        "--pop-size",
         "8",
         "--generations",
         "2",
@@ -494,7 +496,7 @@ def test_cli_run_writes_everything_refuses_overwrite_and_resumes(
         "suspension",
         "--config",
         cfg,
-        "--pop",
+        "--pop-size",
         "8",
         "--generations",
         "4",
@@ -513,13 +515,13 @@ def test_cli_run_writes_everything_refuses_overwrite_and_resumes(
 
 def test_installed_vbench_prints_one_line_and_exits_2(tmp_path: Path) -> None:
     r = subprocess.run(
-        [vbench_exe(), "optimise", "suspension", "--pop", "0", "--out", str(tmp_path / "o")],
+        [vbench_exe(), "optimise", "suspension", "--pop-size", "0", "--out", str(tmp_path / "o")],
         capture_output=True,
         text=True,
         timeout=60,
     )
     assert r.returncode == 2
     assert (
-        r.stderr.strip() == "vbench: error: --pop must be >= 4 (a population to sort and "
+        r.stderr.strip() == "vbench: error: --pop-size must be >= 4 (a population to sort and "
         "select), got 0"
     )

@@ -207,6 +207,6 @@ def test_compare_view_and_report_say_a_bag_was_recovered(tmp_path) -> None:
     note = [ln for ln in out.stderr.splitlines() if "lost" in ln]
     assert len(note) == 1 and note[0].startswith("warning:") and f"{lost} messages lost" in note[0]
     assert f"{lost} messages lost" in (tmp_path / "report" / "report.md").read_text()
-    view = vbench_inprocess("view", str(case), "--save", str(tmp_path / "v.rrd"))
+    view = vbench_inprocess("view", str(case), "--rrd", str(tmp_path / "v.rrd"))
     assert view.returncode == 0, view.stderr
     assert sum(f"{lost} messages lost" in ln for ln in view.stderr.splitlines()) == 1

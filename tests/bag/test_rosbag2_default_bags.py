@@ -156,7 +156,7 @@ def test_compare_view_replay_and_recover_read_it(tmp_path, reference, case) -> N
         ["metadata.yaml", *(f"hp_original_{k}.mcap" for k in range(CASES[case][3]))]
     )
 
-    view = vbench_inprocess("view", str(bag), "--save", str(tmp_path / "v.rrd"))
+    view = vbench_inprocess("view", str(bag), "--rrd", str(tmp_path / "v.rrd"))
     assert view.returncode == 0, view.stderr
 
     window = load_window(bag, None)

@@ -120,8 +120,8 @@ def test_road_generate_is_reproducible_and_correct(tmp_path: Path) -> None:
         "0.1",
     ]
     a, b = tmp_path / "a.csv", tmp_path / "b.csv"
-    assert run(*args, "--out", str(a)).returncode == 0
-    assert run(*args, "--out", str(b)).returncode == 0
+    assert run(*args, "--csv", str(a)).returncode == 0
+    assert run(*args, "--csv", str(b)).returncode == 0
     assert hashlib.sha256(a.read_bytes()).digest() == hashlib.sha256(b.read_bytes()).digest()
     assert a.read_text().splitlines()[0] == "t_s,w_m,w_dot_mps"
     data = np.loadtxt(a, delimiter=",", skiprows=1)
@@ -131,11 +131,11 @@ def test_road_generate_is_reproducible_and_correct(tmp_path: Path) -> None:
     prof = generate(spec, 1000, 1)
     np.testing.assert_allclose(data[:, 1], prof.w_m, rtol=1e-8, atol=1e-12)
     # refuses to overwrite
-    r = run(*args, "--out", str(a))
+    r = run(*args, "--csv", str(a))
     assert r.returncode == 2 and "refusing to overwrite" in r.stderr
     # with ramps: 2 s either side, starting and ending at rest
     c = tmp_path / "c.csv"
-    assert run(*args, "--with-ramps", "--out", str(c)).returncode == 0
+    assert run(*args, "--with-ramps", "--csv", str(c)).returncode == 0
     ramped = np.loadtxt(c, delimiter=",", skiprows=1)
     assert ramped.shape == (204_000, 3)
     assert ramped[0, 1] == 0.0 and ramped[-1, 1] == 0.0 and ramped[-1, 2] == 0.0
@@ -151,7 +151,7 @@ def test_road_generate_is_reproducible_and_correct(tmp_path: Path) -> None:
         "40",
         "--duration-s",
         "200",
-        "--out",
+        "--csv",
         str(bad),
     )
     assert r.returncode == 2 and "pre-flight refused" in r.stderr and "would fit" in r.stderr
@@ -168,7 +168,7 @@ def test_road_generate_is_reproducible_and_correct(tmp_path: Path) -> None:
             "10",
             "--duration-s",
             "200",
-            "--out",
+            "--csv",
             str(plain),
         ).returncode
         == 0
@@ -202,7 +202,7 @@ BAD = [
 @pytest.mark.parametrize(("args", "needle"), BAD)
 def test_bad_input_is_one_line_and_exit_2(args: list[str], needle: str) -> None:
     for cmd in ("check", "generate"):
-        extra = ["--out", "/tmp/vbench-never-written.csv"] if cmd == "generate" else []
+        extra = ["--csv", "/tmp/vbench-never-written.csv"] if cmd == "generate" else []
         r = run("road", cmd, *args, *extra)
         assert r.returncode == 2, (cmd, r.stdout, r.stderr)
         lines = r.stderr.strip().splitlines()

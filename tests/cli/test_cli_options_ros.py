@@ -162,7 +162,7 @@ def test_run_and_campaign_options_reach_the_bag(
         str(actuator),
         "--settle-s",
         "1",
-        "--out",
+        "--csv",
         str(offline),
     )
     assert sim.returncode == 0, sim.stderr

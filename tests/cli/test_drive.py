@@ -220,7 +220,7 @@ def _target(tmp_path: Path) -> Path:
         "60",
         "--seed",
         "77",
-        "--out",
+        "--csv",
         str(run),
     )
     assert r.returncode == 0, r.stderr
@@ -253,7 +253,7 @@ def noise_frf(tmp_path: Path) -> Path:
             "120",
             "--seed",
             str(seed),
-            "--out",
+            "--csv",
             str(noise),
         )
         assert r.returncode == 0, r.stderr
@@ -265,13 +265,13 @@ def noise_frf(tmp_path: Path) -> Path:
             str(noise),
             "--seed",
             str(seed),
-            "--out",
+            "--csv",
             str(run),
         )
         assert r.returncode == 0, r.stderr
         runs.append(str(run))
     frf = tmp_path / "frf.npz"
-    r = _vbench("drive", "identify", *runs, "--response", "accel", "--out", str(frf))
+    r = _vbench("drive", "identify", *runs, "--response", "accel", "--frf-out", str(frf))
     assert r.returncode == 0, r.stderr
     return frf
 
@@ -307,7 +307,16 @@ def test_the_bar_offline_iteration_replicates_hp_original_on_class_d(tmp_path: P
     assert rep["psd_max_abs_db"] <= 1.0
     for i in rep["iterations"]:  # every drive written, and what was played is that file
         assert hashlib.sha256(Path(i["drive"]).read_bytes()).hexdigest() == i["sha256"]
-    assert (tmp_path / "it" / "report.md").exists() and (tmp_path / "it" / "overlay.png").exists()
+    out = tmp_path / "it"
+    for png in ("overlay.png", "errors.png"):  # real PNGs, of the size drawn (110 dpi)
+        head = (out / png).read_bytes()[:24]
+        assert head[:8] == b"\x89PNG\r\n\x1a\n", png
+        w, h = int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
+        assert (w, h) == ((990, 1100) if png == "overlay.png" else (770, 440)), (png, w, h)
+    md = (out / "report.md").read_text()
+    assert "![Relative RMS error against iteration](errors.png)" in md
+    assert "![Target and response](overlay.png)" in md
+    assert "*Figure 1." in md and "*Figure 2." in md and "5 s window" in md
 
 
 def test_iterate_bad_input_is_one_line_exit_2(tmp_path: Path) -> None:
@@ -374,7 +383,7 @@ def test_campaign_may_name_a_drive_file_and_its_runs_carry_it(tmp_path: Path) ->
         hardware=False,
         realtime=False,
         rerun=None,
-        rerun_save=None,
+        rrd=None,
     )
     spec = prepare(ns, "linear", tmp_path / "bag", None)
     sha = hashlib.sha256((tmp_path / "noise.csv").read_bytes()).hexdigest()
@@ -398,3 +407,16 @@ def test_a_target_at_another_rate_is_resampled_and_says_so(
     same = _csv(tmp_path / "same.csv", "t_s,accel", np.column_stack([t1, y.repeat(2)]))
     read_target(same, 1000)
     assert capsys.readouterr().err == ""
+
+
+def test_the_zoomed_window_is_centred_on_the_largest_excursion_inside_the_record() -> None:
+    from vbench_cli.drive import zoom_window
+
+    x = np.zeros(20_000)  # 20 s at 1 kHz
+    x[12_345] = -3.0  # the largest excursion, below the mean
+    assert zoom_window(x, 1000) == (12_345 - 2500, 12_345 + 2500)
+    x[12_345], x[100] = 0.0, 5.0  # near the start: the window is kept inside the record
+    assert zoom_window(x, 1000) == (0, 5000)
+    x[100], x[19_990] = 0.0, 5.0  # near the end
+    assert zoom_window(x, 1000) == (15_000, 20_000)
+    assert zoom_window(np.ones(3000) * np.arange(3000), 1000) == (0, 3000)  # 3 s: all of it

@@ -28,8 +28,8 @@ def test_sweep_amplitude_options_set_displacement_or_acceleration(tmp_path: Path
     binds where 2 / (2 pi f)^2 > 0.08 m, i.e. below 0.8 Hz)."""
     common = ["--f-start-hz", "0.5", "--f-stop-hz", "10", "--duration-s", "20"]
     d, a = tmp_path / "d.csv", tmp_path / "a.csv"
-    ok(run("drive", "make", "sweep", *common, "--displacement-m", "0.005", "--out", str(d)))
-    ok(run("drive", "make", "sweep", *common, "--accel-mps2", "2", "--out", str(a)))
+    ok(run("drive", "make", "sweep", *common, "--displacement-m", "0.005", "--csv", str(d)))
+    ok(run("drive", "make", "sweep", *common, "--accel-mps2", "2", "--csv", str(a)))
     fs, mid = 1000, slice(2000, 18_000)  # clear of the fades
     w = csv(d)["w_m"]
     assert np.max(np.abs(w[mid])) == pytest.approx(0.005, rel=2e-3)
@@ -53,7 +53,7 @@ def test_sweep_amplitude_options_set_displacement_or_acceleration(tmp_path: Path
             "0.005",
             "--accel-mps2",
             "2",
-            "--out",
+            "--csv",
             str(tmp_path / "x.csv"),
         ),
         "not allowed with argument",
@@ -66,7 +66,7 @@ def test_sweep_amplitude_options_set_displacement_or_acceleration(tmp_path: Path
             *common,
             "--accel-mps2",
             "-1",
-            "--out",
+            "--csv",
             str(tmp_path / "x.csv"),
         ),
         "must be a finite number > 0",
@@ -92,7 +92,7 @@ def test_noise_kind_sets_the_spectrum(tmp_path: Path) -> None:
     ratio = {}
     for kind in ("multisine", "pink"):
         out = tmp_path / f"{kind}.csv"
-        ok(run("drive", "make", "noise", "--kind", kind, *common, "--out", str(out)))
+        ok(run("drive", "make", "noise", "--kind", kind, *common, "--csv", str(out)))
         w = csv(out)["w_m"]
         assert np.sqrt(np.mean((w - w.mean()) ** 2)) == pytest.approx(0.002, rel=1e-6)
         p = np.abs(np.fft.rfft(w)) ** 2
@@ -101,7 +101,7 @@ def test_noise_kind_sets_the_spectrum(tmp_path: Path) -> None:
     assert ratio["multisine"] == pytest.approx(8.0, rel=0.02)
     assert 0.5 < ratio["pink"] < 2.0
     one_line_exit_2(
-        run("drive", "make", "noise", "--kind", "white", *common, "--out", str(tmp_path / "x.csv")),
+        run("drive", "make", "noise", "--kind", "white", *common, "--csv", str(tmp_path / "x.csv")),
         "invalid choice: 'white'",
     )
 

@@ -33,7 +33,7 @@ def designs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
         "suspension",
         "--config",
         str(cfg),
-        "--pop",
+        "--pop-size",
         "8",
         "--generations",
         "1",
@@ -104,7 +104,7 @@ def test_resume_checks_the_survival_asked_for(designs: dict, tmp_path: Path) -> 
         "suspension",
         "--config",
         str(cfg),
-        "--pop",
+        "--pop-size",
         "8",
         "--generations",
         "2",
@@ -133,6 +133,6 @@ def test_resume_checks_the_survival_asked_for(designs: dict, tmp_path: Path) -> 
 def test_bad_optimise_options_are_one_line_exit_2(
     tmp_path: Path, extra: list[str], needle: str
 ) -> None:
-    r = run("optimise", "suspension", "--pop", "8", "--out", str(tmp_path / "o"), *extra)
+    r = run("optimise", "suspension", "--pop-size", "8", "--out", str(tmp_path / "o"), *extra)
     one_line_exit_2(r, needle)
     assert not (tmp_path / "o").exists()

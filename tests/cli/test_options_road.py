@@ -28,8 +28,8 @@ from tests.cli.option_checks import (
 def test_gd_n0_twice_the_class_scales_the_road_by_sqrt_2(tmp_path: Path) -> None:
     """Twice Gd(n0) doubles every spectral line's variance: the same seed's road, x sqrt(2)."""
     a, b = tmp_path / "c.csv", tmp_path / "gd.csv"
-    ok(run("road", "generate", "--class", "C", *ROAD, "--out", str(a)))
-    ok(run("road", "generate", "--gd-n0", str(2 * GD_C), *ROAD, "--out", str(b)))
+    ok(run("road", "generate", "--class", "C", *ROAD, "--csv", str(a)))
+    ok(run("road", "generate", "--gd-n0", str(2 * GD_C), *ROAD, "--csv", str(b)))
     ca, cb = csv(a), csv(b)
     np.testing.assert_allclose(cb["w_m"], math.sqrt(2) * ca["w_m"], rtol=1e-7, atol=1e-14)
     np.testing.assert_allclose(
@@ -88,7 +88,7 @@ def test_method_filtered_is_another_road_of_the_same_class(tmp_path: Path) -> No
     spread of 5.9 % the README states at 40 km/h (test_road_filtered holds that spread)."""
     args = ["--class", "C", "--speed-kmh", "40", "--duration-s", "200", "--seed", "2"]
     a, b = tmp_path / "s.csv", tmp_path / "f.csv"
-    ok(run("road", "generate", *args, "--highpass-hz", "0.1", "--out", str(a)))
+    ok(run("road", "generate", *args, "--highpass-hz", "0.1", "--csv", str(a)))
     ok(
         run(
             "road",
@@ -98,7 +98,7 @@ def test_method_filtered_is_another_road_of_the_same_class(tmp_path: Path) -> No
             "0.1",
             "--method",
             "filtered",
-            "--out",
+            "--csv",
             str(b),
         )
     )
@@ -115,7 +115,7 @@ def test_method_filtered_is_another_road_of_the_same_class(tmp_path: Path) -> No
 def test_ramp_options_set_the_ramps_written(tmp_path: Path) -> None:
     """--with-ramps --ramp-in-s 1.5 --ramp-out-s 0.5 at 1 kHz: 1500 + 20 000 + 500 rows."""
     plain, ramped = tmp_path / "p.csv", tmp_path / "r.csv"
-    ok(run("road", "generate", "--class", "C", *ROAD, "--out", str(plain)))
+    ok(run("road", "generate", "--class", "C", *ROAD, "--csv", str(plain)))
     ok(
         run(
             "road",
@@ -128,7 +128,7 @@ def test_ramp_options_set_the_ramps_written(tmp_path: Path) -> None:
             "1.5",
             "--ramp-out-s",
             "0.5",
-            "--out",
+            "--csv",
             str(ramped),
         )
     )
@@ -141,7 +141,7 @@ def test_ramp_options_set_the_ramps_written(tmp_path: Path) -> None:
 
 def test_generate_force_overwrites(tmp_path: Path) -> None:
     out, fresh = tmp_path / "road.csv", tmp_path / "fresh.csv"
-    ok(run("road", "generate", "--class", "C", *ROAD, "--out", str(out)))
+    ok(run("road", "generate", "--class", "C", *ROAD, "--csv", str(out)))
     args = [
         "road",
         "generate",
@@ -154,15 +154,15 @@ def test_generate_force_overwrites(tmp_path: Path) -> None:
         "--seed",
         "5",
     ]
-    one_line_exit_2(run(*args, "--out", str(out)), "refusing to overwrite")
-    ok(run(*args, "--out", str(out), "--force"))
-    ok(run(*args, "--out", str(fresh)))
+    one_line_exit_2(run(*args, "--csv", str(out)), "refusing to overwrite")
+    ok(run(*args, "--csv", str(out), "--force"))
+    ok(run(*args, "--csv", str(fresh)))
     assert out.read_bytes() == fresh.read_bytes()  # now seed 5's road
     assert not (tmp_path / "road.csv.part").exists()
-    # a folder as --out, even with --force: one line, and nothing left in it
+    # a folder as --csv, even with --force: one line, and nothing left in it
     folder = tmp_path / "dir"
     folder.mkdir()
-    one_line_exit_2(run(*args, "--out", str(folder), "--force"), "is a folder: give the drive")
+    one_line_exit_2(run(*args, "--csv", str(folder), "--force"), "is a folder: give the drive")
     assert list(folder.iterdir()) == [] and not (tmp_path / "dir.part").exists()
 
 
@@ -186,7 +186,7 @@ BAD_ROAD = [
 def test_bad_road_options_are_one_line_exit_2(
     tmp_path: Path, cmd: str, extra: list[str], needle: str
 ) -> None:
-    out = ["--out", str(tmp_path / "x.csv")] if cmd == "generate" else []
+    out = ["--csv", str(tmp_path / "x.csv")] if cmd == "generate" else []
     one_line_exit_2(
         run("road", cmd, "--speed-kmh", "10", "--duration-s", "20", *extra, *out), needle
     )

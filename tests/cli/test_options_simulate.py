@@ -44,7 +44,7 @@ SIM = [
 def sim_base(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, dict[str, np.ndarray]]:
     """Class C, linear suspension, shipped servo and sensors: the report and the CSV."""
     out = tmp_path_factory.mktemp("sim") / "base.csv"
-    r = run(*SIM, "--class", "C", "--out", str(out))
+    r = run(*SIM, "--class", "C", "--csv", str(out))
     ok(r)
     return json.loads(r.stdout), csv(out)
 
@@ -77,7 +77,7 @@ def test_simulate_waviness_and_band_reach_the_played_road(tmp_path: Path) -> Non
             "0.05",
             "--band-hi",
             "1.0",
-            "--out",
+            "--csv",
             str(out),
         )
     )
@@ -89,7 +89,7 @@ def test_simulate_waviness_and_band_reach_the_played_road(tmp_path: Path) -> Non
 def test_simulate_method_plays_the_filtered_road(tmp_path: Path, sim_base: tuple) -> None:
     """--method filtered plays Eq. 7's road: the one ``road generate --method filtered`` writes."""
     out, road = tmp_path / "f.csv", tmp_path / "road.csv"
-    r = run(*SIM, "--class", "C", "--method", "filtered", "--out", str(out))
+    r = run(*SIM, "--class", "C", "--method", "filtered", "--csv", str(out))
     ok(r)
     assert json.loads(r.stdout)["method"] == "filtered"
     ok(
@@ -108,7 +108,7 @@ def test_simulate_method_plays_the_filtered_road(tmp_path: Path, sim_base: tuple
             "2",
             "--method",
             "filtered",
-            "--out",
+            "--csv",
             str(road),
         )
     )
@@ -131,7 +131,7 @@ def test_simulate_ramps_and_settle_set_the_record_and_the_window(tmp_path: Path)
         "0.5",
         "--settle-s",
         "2",
-        "--out",
+        "--csv",
         str(out),
     )
     ok(r)
@@ -176,7 +176,7 @@ def test_simulate_sensors_and_actuator_config_files(tmp_path: Path, sim_base: tu
         str(sensors),
         "--actuator-config",
         str(actuator),
-        "--out",
+        "--csv",
         str(out),
     )
     ok(r)

@@ -19,28 +19,28 @@ from tests.cli.option_checks import (
 
 def test_view_name_by_names_the_entities_and_force_overwrites(tmp_path: Path) -> None:
     """Two reference runs, both seed 1: by suspension ``air_spring``, ``hp_original``; by seed
-    ``1`` and ``1_2`` (a clash takes ``_2``). A second --save is refused unless --force."""
+    ``1`` and ``1_2`` (a clash takes ``_2``). A second --rrd is refused unless --force."""
     from tests.analysis.test_rerun_view import read_rrd
 
     out = tmp_path / "v.rrd"
     bags = [str(p) for p in REFERENCE[:2]]
-    ok(run("view", *bags, "--save", str(out), "--decimate", "50"))
+    ok(run("view", *bags, "--rrd", str(out), "--decimate", "50"))
     rows, _, _, _ = read_rrd(out)
     assert {p.split("/")[2] for p in rows if p.startswith("/runs/")} == {
         "air_spring",
         "hp_original",
     }
     before = out.read_bytes()
-    r = run("view", *bags, "--save", str(out), "--decimate", "50", "--name-by", "seed")
+    r = run("view", *bags, "--rrd", str(out), "--decimate", "50", "--name-by", "seed")
     one_line_exit_2(r, "exists; refusing to overwrite it (use --force)")
     assert out.read_bytes() == before
-    r = run("view", *bags, "--save", str(out), "--decimate", "50", "--name-by", "seed", "--force")
+    r = run("view", *bags, "--rrd", str(out), "--decimate", "50", "--name-by", "seed", "--force")
     ok(r)
     assert r.stdout.strip().endswith("2 run(s): 1, 1_2")
     rows, _, _, _ = read_rrd(out)
     assert {p.split("/")[2] for p in rows if p.startswith("/runs/")} == {"1", "1_2"}
     one_line_exit_2(
-        run("view", *bags, "--save", str(tmp_path / "x.rrd"), "--name-by", "date"),
+        run("view", *bags, "--rrd", str(tmp_path / "x.rrd"), "--name-by", "date"),
         "invalid choice: 'date'",
     )
 
@@ -48,6 +48,6 @@ def test_view_name_by_names_the_entities_and_force_overwrites(tmp_path: Path) ->
 def test_view_takes_a_campaign_folder_as_compare_does(tmp_path: Path) -> None:
     """The reference campaign's folder stands for its three bags, in its run order."""
     out = tmp_path / "c.rrd"
-    r = run("view", str(REFERENCE[0].parent), "--save", str(out), "--decimate", "50")
+    r = run("view", str(REFERENCE[0].parent), "--rrd", str(out), "--decimate", "50")
     ok(r)
     assert r.stdout.strip().endswith("3 run(s): air_spring, hp_original, hp_optimised")

@@ -1,15 +1,20 @@
 """Progress a person can plan with (issue 24 section 4): the run's bar with sample time and an
-ETA, the live RMS labelled, a campaign's run k of n with its ETA and its closing table."""
+ETA, the live RMS labelled, a campaign's run k of n with its ETA and its closing table, and the
+ETAs of optimise and bench-zdt."""
 
 from __future__ import annotations
 
+import json
+import re
 from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
 
-from bench_nodes.runner import Progress, eta_s, fmt_duration, progress_line
+from bench_nodes.runner import Progress, eta_s, progress_line
+from tests.conftest import vbench_inprocess
 from vbench_cli.run import campaign_line, campaign_table
+from vbench_core.eta import fmt_duration, remaining_s
 
 
 def test_eta_is_the_pace_since_the_first_sample_seen() -> None:
@@ -63,3 +68,54 @@ def test_a_campaign_says_run_k_of_n_with_its_eta_and_ends_with_a_table() -> None
     row = "air_spring air_spring 1 completed 0.7353 20.020 2968.5"
     assert table[1].split() == row.split()
     assert table[2].split()[3:] == ["tripped", "-", "-", "-"]
+
+
+def test_remaining_time_is_the_work_left_at_the_pace_since_the_first_point() -> None:
+    # 3 of 10 generations since t = 2 s took 6 s: 2 s each, 7 left -> 14 s
+    assert remaining_s((2.0, 0), 3, 10, 8.0) == pytest.approx(14.0)
+    # resumed at generation 40: the pace counts this session's 10 in 5 s; 50 left -> 25 s
+    assert remaining_s((0.0, 40), 50, 100, 5.0) == pytest.approx(25.0)
+    assert remaining_s((0.0, 40), 40, 100, 5.0) is None  # none done yet: no pace
+    assert remaining_s(None, 5, 10, 1.0) is None
+
+
+def test_optimise_prints_an_eta_on_every_generation_but_the_last(tmp_path: Path) -> None:
+    r = vbench_inprocess(
+        "optimise", "suspension", "--pop-size", "8", "--generations", "3",
+        "--out", str(tmp_path / "o"),
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    gens = [line for line in r.stdout.splitlines() if line.startswith("gen ")]
+    assert [g.split()[1] for g in gens] == ["1/3", "2/3", "3/3"]
+    assert re.search(r"ETA \d+ s$", gens[1]), gens[1]  # a pace from generation 1 to 2
+    assert "ETA" not in gens[0] and "ETA" not in gens[2]
+
+
+def test_bench_zdt_says_run_k_of_n_with_an_eta(tmp_path: Path) -> None:
+    r = vbench_inprocess(
+        "optimise", "bench-zdt", "--seeds", "2", "--generations", "3", "--problems", "zdt1",
+        "--algorithms", "ours-nsga2", "--results", str(tmp_path / "z.json"),
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    lines = r.stderr.splitlines()
+    assert re.fullmatch(r"run 1/2: zdt1 ours-nsga2 seed 0 \(\d+ s, ETA \d+ s\)", lines[0])
+    assert re.fullmatch(r"run 2/2: zdt1 ours-nsga2 seed 1 \(\d+ s\)", lines[1])
+    assert "ZDT benchmark" in r.stdout
+    doc = json.loads((tmp_path / "z.json").read_text())
+    assert [run["seed"] for run in doc["runs"]] == [0, 1]
+    js = vbench_inprocess(
+        "optimise", "bench-zdt", "--seeds", "1", "--generations", "2", "--problems", "zdt1",
+        "--algorithms", "ours-nsga2", "--json",
+    )  # fmt: skip
+    assert js.returncode == 0 and json.loads(js.stdout)["runs"][0]["problem"] == "zdt1"
+
+
+def test_drive_iterate_says_iteration_k_of_n_with_an_eta_to_the_last_drive() -> None:
+    from vbench_cli.drive import iteration_line
+
+    # drives 0 and 1 in 10 s: 5 s each, 4 of --iterations 6 left -> at most 20 s more
+    line = iteration_line(1, 0.0657, 6, 0.0, 10.0)
+    assert line == "iteration 1/5: relative RMS error 0.0657 (10 s, ETA at most 20 s)"
+    assert iteration_line(5, 0.031, 6, 0.0, 30.0) == (
+        "iteration 5/5: relative RMS error 0.0310 (30 s)"
+    )

@@ -45,7 +45,7 @@ def test_sweep_run_records_a_complete_bag_and_its_transmissibility_is_the_closed
         "40",
         "--fade-s",
         "2",
-        "--out",
+        "--csv",
         str(sweep),
     )
     assert r.returncode == 0, r.stderr
@@ -81,7 +81,7 @@ def test_sweep_run_records_a_complete_bag_and_its_transmissibility_is_the_closed
         "accel",
         "--seg-s",
         "5",
-        "--out",
+        "--frf-out",
         str(frf),
     )
     assert r.returncode == 0, r.stderr

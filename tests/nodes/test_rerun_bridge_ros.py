@@ -1,4 +1,4 @@
-"""`vbench run --rerun-save`: the live bridge logs the documented entities at the decimated
+"""`vbench run --rrd`: the live bridge logs the documented entities at the decimated
 rate, with the recorded values, and the recording itself stays complete."""
 
 from __future__ import annotations
@@ -55,7 +55,7 @@ def test_live_bridge_logs_decimated_recorded_values(
             str(tmp_path),
             "--name",
             "live",
-            "--rerun-save",
+            "--rrd",
             str(rrd),
             "--json",
         ],
@@ -100,7 +100,7 @@ def test_live_bridge_logs_decimated_recorded_values(
             "0.1",
             "--out",
             str(tmp_path),
-            "--rerun-save",
+            "--rrd",
             str(rrd),
         ],
         env=ros_env,

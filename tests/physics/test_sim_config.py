@@ -115,7 +115,7 @@ def test_simulate_cli_json_and_csv(tmp_path: Path) -> None:
         "--highpass-hz",
         "0.1",
         "--json",
-        "--out",
+        "--csv",
         str(csv),
     )
     assert r.returncode == 0, r.stderr
@@ -141,7 +141,7 @@ def test_simulate_cli_json_and_csv(tmp_path: Path) -> None:
         "15",
         "--duration-s",
         "30",
-        "--out",
+        "--csv",
         str(csv),
     )
     assert r2.returncode == 2 and "refusing to overwrite" in r2.stderr
