@@ -16,7 +16,18 @@ from vbench_core.errors import VbenchError
 from vbench_core.exitcodes import EXIT_BAD_INPUT, EXIT_BROKEN_PIPE, EXIT_INTERRUPTED
 from vbench_core.grammar import OneLineParser
 
-COMMANDS = ("road", "simulate", "run", "compare", "optimise", "view", "replay", "drive", "bench")
+COMMANDS = (
+    "road",
+    "simulate",
+    "run",
+    "compare",
+    "optimise",
+    "view",
+    "replay",
+    "drive",
+    "bench",
+    "console",
+)
 """The subcommands, in the order of ``vbench --help``: each a module ``vbench_cli.<name>``
 with a ``register(sub)``."""
 

@@ -91,10 +91,12 @@ def _run_command_args(r: argparse.ArgumentParser) -> None:
     add_road_args(r, required=False)
 
 
-def run_parser(prog: str = "vbench run") -> argparse.ArgumentParser:
+def run_parser(
+    prog: str = "vbench run", parser_class: type[OneLineParser] = OneLineParser
+) -> argparse.ArgumentParser:
     """A parser of ``vbench run``'s arguments alone (``bench check --move`` plays its motion
-    as a run)."""
-    p = OneLineParser(prog=prog)
+    as a run; the console validates a run with it)."""
+    p = parser_class(prog=prog)
     _run_command_args(p)
     return p
 

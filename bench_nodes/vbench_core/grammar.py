@@ -36,7 +36,7 @@ UNITLESS = frozenset(
         "--seed", "--seeds", "--first-seed", "--waviness", "--pop-size", "--generations",
         "--k", "--roads", "--workers", "--flow-window", "--iterations", "--gain",
         "--first-gain", "--goal", "--reg", "--rate", "--decimate", "--wait-subscribers",
-        "--jobs", "--pc", "--pm", "--eta-c", "--eta-m", "--slope",
+        "--jobs", "--pc", "--pm", "--eta-c", "--eta-m", "--slope", "--port", "--domain-id",
     }
 )  # fmt: skip
 """Numeric options that are counts, ratios or indices: no unit."""

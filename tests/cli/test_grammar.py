@@ -38,7 +38,7 @@ def test_the_walk_finds_every_command() -> None:
     names = {n for n, _ in LEAVES}
     assert {"road check", "simulate", "run", "campaign", "bag recover", "compare"} <= names
     assert {"drive make sweep", "drive identify", "drive iterate", "bench check", "view"} <= names
-    assert len(names) == 16, names
+    assert "console" in names and len(names) == 17, names
 
 
 @pytest.mark.parametrize(("name", "parser"), LEAVES, ids=[n for n, _ in LEAVES])
