@@ -17,12 +17,13 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <!-- the recorder's and replay's MCAP (with its zstd and lz4 chunk codecs), the bridge's
-       Rerun SDK: pip packages, pinned in requirements.lock -->
+  <!-- the recorder's and replay's MCAP (with its zstd and lz4 chunk codecs), the bridges'
+       Rerun and Foxglove SDKs: pip packages, pinned in requirements.lock -->
   <exec_depend>python3-mcap-pip</exec_depend>
   <exec_depend>python3-zstandard</exec_depend>
   <exec_depend>python3-lz4</exec_depend>
   <exec_depend>python3-rerun-sdk-pip</exec_depend>
+  <exec_depend>python3-foxglove-sdk-pip</exec_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -32,6 +32,7 @@ setup(
             "supervisor = bench_nodes.supervisor:main",
             "replay = bench_nodes.replay:main",
             "rerun_bridge = bench_nodes.rerun_bridge:main",
+            "foxglove_bridge = bench_nodes.foxglove_bridge:main",
         ],
     },
 )
