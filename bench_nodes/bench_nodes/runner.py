@@ -53,6 +53,7 @@ class RunSpec:
     envelope_file: str = ""
     total_samples: int = 0
     rerun: dict[str, Any] | None = None  # the live Rerun bridge's parameters (url or save)
+    foxglove: dict[str, Any] | None = None  # the Foxglove bridge's parameters (host, port)
     lead_s: float = contract.SETPOINT_LEAD_S  # hardware: play stamps this far ahead (s)
     specimen: dict[str, float] = field(default_factory=dict)
     """The supervisor's specimen checks: end_stop_travel_m, static_tyre_deflection_m (m; 0:
@@ -280,6 +281,9 @@ def execute(spec: RunSpec, on_progress: Callable[[Progress], None] | None = None
         ]
         if spec.rerun is not None:
             summary["rerun_logged"] = contract.parse_result(outs["rerun"]).get("logged", {})
+        if spec.foxglove is not None:  # per topic, what a Foxglove client was sent
+            fox = contract.parse_result(outs["foxglove"])
+            summary["foxglove_forwarded"] = fox.get("forwarded", {})
         return summary
     finally:
         signal.signal(signal.SIGINT, old)
@@ -295,7 +299,8 @@ def _start_listeners(
     spec: RunSpec, procs: Processes, watcher: StatusWatcher, info: Path, published: Path
 ) -> None:
     """Start the recorder, the supervisor, the simulated bench (or wait 30 s for the real
-    one's feedback) and the Rerun bridge: every node that must listen before the road starts."""
+    one's feedback) and the Rerun and Foxglove bridges: every node that must listen before the
+    road starts."""
     procs.start(
         "recorder",
         "vbench-recorder",
@@ -347,6 +352,8 @@ def _start_listeners(
             time.sleep(0.1)
     if spec.rerun is not None:
         procs.start("rerun", "vbench-rerun-bridge", _params("rerun_bridge", spec.rerun))
+    if spec.foxglove is not None:
+        procs.start("foxglove", "vbench-foxglove-bridge", _params("foxglove", spec.foxglove))
 
 
 def road_node_params(spec: RunSpec) -> dict[str, Any]:
@@ -360,6 +367,7 @@ def road_node_params(spec: RunSpec) -> dict[str, Any]:
     # on the real bench the road is paced, ungated, and stamps each setpoint with its play
     # time on the bench's clock, a lead ahead (the driver buffers and plays by stamp)
     gate = 0 if spec.hardware else contract.SAFETY_GATE_SAMPLES
+    bridges = (spec.rerun is not None) + (spec.foxglove is not None)
     return dict(
         spec.road_params,
         wait_recorder=True,
@@ -368,8 +376,8 @@ def road_node_params(spec: RunSpec) -> dict[str, Any]:
         answer_topic="feedback" if spec.hardware else "safety",
         wait_bench=not spec.hardware,
         # the bench's streams reach the supervisor and the recorder (and the
-        # live Rerun bridge) from the first sample
-        bench_stream_subscribers=0 if spec.hardware else 2 + (spec.rerun is not None),
+        # live Rerun and Foxglove bridges) from the first sample
+        bench_stream_subscribers=0 if spec.hardware else 2 + bridges,
         lead_s=spec.lead_s if spec.hardware else 0.0,
         flow_window=0 if spec.realtime else spec.flow_window,
         gate_window=gate if spec.realtime else 0,
@@ -388,11 +396,12 @@ def _watch(
     recorder closes the bag, exit 5).
 
     Raises:
-        VbenchError: the recorder or the supervisor ended before the road.
+        VbenchError: the recorder, the supervisor or the Foxglove bridge (say, its port taken
+            since the CLI checked it) ended before the road.
     """
     ended_early = ""
     while road.poll() is None:
-        for name in ("recorder", "supervisor", "bench"):
+        for name in ("recorder", "supervisor", "bench", "foxglove"):
             p = procs.procs.get(name)
             if p is None or p.poll() is None:
                 continue
@@ -439,8 +448,8 @@ def _stop_nodes(
     spec: RunSpec, procs: Processes, road_final: dict[str, Any], published: Path
 ) -> tuple[dict[str, Any], dict[str, str]]:
     """Stop the bench, hand the publishers' final counts to the recorder, stop the supervisor,
-    the Rerun bridge and last the recorder. Returns the recorder's summary and the others'
-    stdout (by node: ``contract.SUPERVISOR_NODE``, ``"rerun"``).
+    the Rerun and Foxglove bridges and last the recorder. Returns the recorder's summary and the
+    others' stdout (by node: ``contract.SUPERVISOR_NODE``, ``"rerun"``, ``"foxglove"``).
 
     Raises:
         VbenchError: the recorder failed.
@@ -452,11 +461,16 @@ def _stop_nodes(
     published.write_text(json.dumps(final))  # the publishers' own final counts
     _, sup_out = procs.stop("supervisor")
     rerun_out = procs.stop("rerun")[1] if spec.rerun is not None else ""
+    foxglove_out = procs.stop("foxglove")[1] if spec.foxglove is not None else ""
     rc, out = procs.stop("recorder", timeout=60)
     if rc != 0:
         raise VbenchError(f"recorder failed: {procs.log_tail('recorder')}")
     summary = contract.parse_result(out, default={"outcome": "incomplete"})
-    return summary, {contract.SUPERVISOR_NODE: sup_out, "rerun": rerun_out}
+    return summary, {
+        contract.SUPERVISOR_NODE: sup_out,
+        "rerun": rerun_out,
+        "foxglove": foxglove_out,
+    }
 
 
 def with_cause(summary: dict[str, Any], ended_early: str) -> dict[str, Any]:

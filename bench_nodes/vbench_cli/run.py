@@ -13,8 +13,10 @@ from typing import Any
 
 from analysis import rerun_view
 from analysis.bag_indicators import bag_metrics
+from bench_nodes.foxglove_bridge import DEFAULT_HOST, DEFAULT_PORT
 from bench_nodes.runner import RunSpec, execute, progress_line
 from vbench_bag.recover import recover
+from vbench_cli import listen
 from vbench_cli.road import add_road_args, refuse_road_with_drive, spec_from_args
 from vbench_cli.simulate import specimen_line
 from vbench_core import contract, envelope, iso8608, run_metadata
@@ -156,6 +158,14 @@ def _run_args(p: argparse.ArgumentParser) -> None:
         help="write the live Rerun stream to this .rrd file instead of a viewer",
     )
     renamed(p, "--rerun-save", "--rrd FILE")
+    g.add_argument(
+        "--foxglove",
+        nargs="?",
+        const=f"{DEFAULT_HOST}:{DEFAULT_PORT}",
+        metavar="ADDR:PORT",
+        help="serve the run's topics live over the Foxglove WebSocket protocol (default "
+        "%(const)s: localhost only; another ADDR lets the network watch)",
+    )
 
 
 def prepare(args: argparse.Namespace, suspension: str, bag: Path, spec: Any) -> RunSpec:
@@ -226,6 +236,7 @@ def prepare(args: argparse.Namespace, suspension: str, bag: Path, spec: Any) -> 
         envelope_file=str(args.envelope or ""),
         total_samples=m_in + prof.n_samples + m_out,
         rerun=_rerun_params(args, susp.name, veh, sen),
+        foxglove=_foxglove_params(args),
     )
 
 
@@ -326,6 +337,25 @@ def _rerun_params(args: argparse.Namespace, name: str, veh: Any, sen: Any) -> di
     return {**params, "url": args.rerun}
 
 
+def _foxglove_params(args: argparse.Namespace) -> dict | None:
+    """The Foxglove bridge's parameters (host, port), or None; a port that is taken, or an
+    address that is not this machine's, is refused here, before any process starts."""
+    if args.foxglove is None:
+        return None
+    host, port = listen.parse_endpoint(args.foxglove, "--foxglove")
+    listen.require_free(host, port, "--foxglove")
+    return {"host": host, "port": port}
+
+
+def warn_network(args: argparse.Namespace) -> None:
+    """Say so on stderr when ``--foxglove`` listens beyond localhost (once it is valid)."""
+    if args.foxglove is not None:
+        host, port = listen.parse_endpoint(args.foxglove, "--foxglove")
+        line = listen.network_warning(host, port, "--foxglove")
+        if line:
+            print(line, file=sys.stderr)
+
+
 def run_one(args: argparse.Namespace, run_spec: Any, quiet: bool = False) -> dict[str, Any]:
     """Execute a prepared run and add the indicators read back from its bag."""
     tty = sys.stderr.isatty()
@@ -423,6 +453,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     args.out.mkdir(parents=True, exist_ok=True)  # once everything is valid: a refusal leaves none
     if not args.json:
         print(net, file=sys.stderr)  # once everything is valid: a refusal stays one line
+    warn_network(args)
     summary = run_one(args, plan)
     if args.json:
         json.dump(summary, sys.stdout, indent=2)
@@ -478,6 +509,7 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     folder.mkdir(parents=True)
     if not args.json:
         print(net, file=sys.stderr)
+    warn_network(args)
     results = []
     worst = 0
     t0 = time.monotonic()
