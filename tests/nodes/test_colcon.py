@@ -67,6 +67,7 @@ def test_colcon_build_of_a_workspace_copy(tmp_path: Path, ros_env: dict[str, str
         "supervisor",
         "replay",
         "rerun_bridge",
+        "foxglove_bridge",
         "bench_node",
     }, scripts
     probe = """
