@@ -5,12 +5,16 @@ server) on ``host:port`` (default ``127.0.0.1:8765``: localhost only). Each topi
 channel, ``cdr``-encoded, with its ``ros2msg`` schema exactly as the bags carry it
 (:func:`vbench_bag.msgdefs.schema_text`), so Foxglove decodes it as it decodes a bag.
 
-- raw (serialized) subscriptions with the contract's QoS (:mod:`vbench_ros.rostypes`): each
-  message's CDR bytes go to its channel as received, never decoded or re-encoded;
-- log time = the header stamp (the sample clock, ns; :func:`vbench_bag.cdr.header_stamp_ns`)
-  for the types that start with a ``std_msgs/Header``, else the receive time (ns since epoch);
-- a channel no client subscribes to costs one check per message (``has_sinks``) and nothing
-  else, so an unwatched bridge does no work;
+- a topic is subscribed to, raw (serialized) and with the contract's QoS
+  (:mod:`vbench_ros.rostypes`), from the first time a client subscribes to its channel (a
+  ``WATCH_S`` timer looks): an unwatched bridge has no ROS reader, so it costs the run nothing
+  (readers from the start, each callback returning at once, cost an accelerated run about a
+  sixth of its pace on a loaded 2-core machine: docs/analysis.md). The subscription then
+  stays; a message that comes while no client watches costs one check (``has_sinks``). A
+  transient-local topic (``/vbench/estop``) brings its latched message with the subscription;
+- each message's CDR bytes go to its channel as received, never decoded or re-encoded; log
+  time = the header stamp (the sample clock, ns; :func:`vbench_bag.cdr.header_stamp_ns`) for
+  the types that start with a ``std_msgs/Header``, else the receive time (ns since epoch);
 - it publishes nothing on ROS (the supervisor's authority checks keep holding).
 
 Exit code: 0, or 2 when the server cannot listen (the port is taken, the address is not this
@@ -35,6 +39,8 @@ from vbench_ros.spinning import run_node
 
 DEFAULT_HOST = "127.0.0.1"
 DEFAULT_PORT = 8765
+WATCH_S = 0.1
+"""How often (s) the bridge looks for channels a client has newly subscribed to."""
 
 
 class FoxgloveBridge(Node):
@@ -53,7 +59,7 @@ class FoxgloveBridge(Node):
         # every channel before the server: foxglove-sdk 0.30 advertises a channel being added
         # before it knows it, and refuses a client that subscribes at once ("unknown channel":
         # that topic is never sent to it)
-        channels = {
+        self.channels = {
             t.name: foxglove.Channel(
                 t.name,
                 schema=foxglove.Schema(
@@ -65,19 +71,29 @@ class FoxgloveBridge(Node):
             )
             for t in contract.TOPICS
         }
-        try:  # then the server: a port that is taken ends the bridge before it subscribes
+        try:  # then the server (a port that is taken ends the bridge here)
             self.server = foxglove.start_server(name="vbench", host=host, port=port)
         except RuntimeError as exc:  # foxglove-sdk's FoxgloveError
             raise VbenchError(f"cannot serve Foxglove on {self.address}: {exc}") from None
+        self.subscribed: set[str] = set()
+        # rclpy entities are made on the executor's thread: a timer, not the SDK's callbacks
+        self.create_timer(WATCH_S, self.follow_clients)
+        self.get_logger().info(f"serving {len(contract.TOPICS)} topics on ws://{self.address}")
+
+    def follow_clients(self) -> None:
+        """Subscribe to every topic whose channel a client watches and that has no reader yet."""
         for t in contract.TOPICS:
+            channel = self.channels[t.name]
+            if t.name in self.subscribed or not channel.has_sinks():
+                continue
             self.create_subscription(
                 rostypes.msg_class(t),
                 t.name,
-                self._forwarder(t, channels[t.name]),
+                self._forwarder(t, channel),
                 rostypes.qos_profile(t.qos),
                 raw=True,
             )
-        self.get_logger().info(f"serving {len(contract.TOPICS)} topics on ws://{self.address}")
+            self.subscribed.add(t.name)
 
     def _forwarder(self, topic: contract.Topic, channel: Any) -> Callable[[bytes], None]:
         """The callback of one topic: its bytes to ``channel``, stamped (see the module)."""

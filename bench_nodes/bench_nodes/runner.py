@@ -367,7 +367,6 @@ def road_node_params(spec: RunSpec) -> dict[str, Any]:
     # on the real bench the road is paced, ungated, and stamps each setpoint with its play
     # time on the bench's clock, a lead ahead (the driver buffers and plays by stamp)
     gate = 0 if spec.hardware else contract.SAFETY_GATE_SAMPLES
-    bridges = (spec.rerun is not None) + (spec.foxglove is not None)
     return dict(
         spec.road_params,
         wait_recorder=True,
@@ -376,8 +375,9 @@ def road_node_params(spec: RunSpec) -> dict[str, Any]:
         answer_topic="feedback" if spec.hardware else "safety",
         wait_bench=not spec.hardware,
         # the bench's streams reach the supervisor and the recorder (and the
-        # live Rerun and Foxglove bridges) from the first sample
-        bench_stream_subscribers=0 if spec.hardware else 2 + bridges,
+        # live Rerun bridge) from the first sample; the Foxglove bridge subscribes only
+        # once a client watches
+        bench_stream_subscribers=0 if spec.hardware else 2 + (spec.rerun is not None),
         lead_s=spec.lead_s if spec.hardware else 0.0,
         flow_window=0 if spec.realtime else spec.flow_window,
         gate_window=gate if spec.realtime else 0,

@@ -384,6 +384,7 @@ def test_campaign_may_name_a_drive_file_and_its_runs_carry_it(tmp_path: Path) ->
         realtime=False,
         rerun=None,
         rrd=None,
+        foxglove=None,
     )
     spec = prepare(ns, "linear", tmp_path / "bag", None)
     sha = hashlib.sha256((tmp_path / "noise.csv").read_bytes()).hexdigest()
