@@ -59,6 +59,7 @@ class RunRequest:
     highpass_hz: float | None = 0.1
     realtime: bool = True
     campaign: str = ""
+    foxglove: bool = False  # serve the run live to Foxglove (vbench run --foxglove)
 
     def argv(self) -> list[str]:
         """``vbench run`` arguments of a run (without the console's own)."""
@@ -69,7 +70,11 @@ class RunRequest:
         ]  # fmt: skip
         if self.highpass_hz:
             a += ["--highpass-hz", f"{self.highpass_hz:g}"]
-        return a
+        return a + self.live()
+
+    def live(self) -> list[str]:
+        """The live feed's option, for a run or a campaign."""
+        return ["--foxglove"] if self.foxglove else []
 
 
 @dataclass
@@ -275,6 +280,7 @@ class Station:
             cmd = [self.vbench]
             if req.kind == "campaign":
                 cmd += ["campaign", str(self._campaign_path(req.campaign)), "--out", str(folder)]
+                cmd += req.live()
             else:
                 cmd += ["run", *req.argv(), "--out", str(folder), "--json"]
             cmd += ["--domain-id", str(self.domain_id)]
@@ -566,38 +572,36 @@ def _campaign_results(folder: Path) -> list[dict[str, Any]]:
     return []
 
 
+NUMBERS = {"speed_kmh": float, "duration_s": float, "seed": int, "highpass_hz": float}
+TEXTS = ("suspension", "road_class", "campaign")
+FLAGS = ("realtime", "foxglove")
+
+
+def _field(name: str, value: Any) -> Any:
+    """One field of the page's JSON, converted; a wrong type is one line."""
+    if name in NUMBERS:
+        if value in (None, ""):
+            if name == "highpass_hz":
+                return None  # none: no high-pass
+            raise InputError(f"{name.replace('_', ' ')}: give a number")
+        try:
+            return NUMBERS[name](value)
+        except (TypeError, ValueError):
+            raise InputError(f"{name.replace('_', ' ')}: not a number: {value!r}") from None
+    if name in TEXTS and not isinstance(value, str):
+        raise InputError(f"{name}: not a string")
+    if name in FLAGS and not isinstance(value, bool):
+        raise InputError(f"{name}: not true or false")
+    return value
+
+
 def request_from(body: dict[str, Any]) -> RunRequest:
     """A RunRequest from the page's JSON, every field checked (types and known names)."""
     if not isinstance(body, dict):
         raise InputError("the request is not a JSON object")
-    known = set(RunRequest.__dataclass_fields__)
-    extra = set(body) - known
+    extra = set(body) - set(RunRequest.__dataclass_fields__)
     if extra:
         raise InputError(f"unknown field(s): {', '.join(sorted(extra))}")
-    kind = body.get("kind")
-    if kind not in ("run", "campaign"):
+    if body.get("kind") not in ("run", "campaign"):
         raise InputError("kind must be 'run' or 'campaign'")
-    conv: dict[str, Any] = {"kind": kind}
-    for name, typ in (
-        ("speed_kmh", float),
-        ("duration_s", float),
-        ("seed", int),
-        ("highpass_hz", float),
-    ):
-        if name in body and body[name] not in (None, ""):
-            try:
-                conv[name] = typ(body[name])
-            except (TypeError, ValueError):
-                raise InputError(
-                    f"{name.replace('_', ' ')}: not a number: {body[name]!r}"
-                ) from None
-        elif name == "highpass_hz" and name in body:
-            conv[name] = None
-    for name in ("suspension", "road_class", "campaign"):
-        if name in body:
-            if not isinstance(body[name], str):
-                raise InputError(f"{name}: not a string")
-            conv[name] = body[name]
-    if "realtime" in body:
-        conv["realtime"] = bool(body["realtime"])
-    return RunRequest(**conv)
+    return RunRequest(**{k: _field(k, v) for k, v in body.items()})

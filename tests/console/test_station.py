@@ -102,6 +102,10 @@ def test_what_a_page_sends_is_checked_field_by_field() -> None:
         with pytest.raises(InputError, match=re.escape(why)):
             request_from(body)  # type: ignore[arg-type]
     assert RunRequest("campaign", campaign="x.yaml").kind == "campaign"
+    live = request_from({"kind": "run", "foxglove": True, "realtime": False})
+    assert live.argv()[-1] == "--foxglove" and live.realtime is False  # vbench run --foxglove
+    with pytest.raises(InputError, match="foxglove: not true or false"):
+        request_from({"kind": "run", "foxglove": "yes"})
 
 
 def test_console_bad_options_are_one_line_exit_2(
