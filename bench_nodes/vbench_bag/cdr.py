@@ -9,8 +9,9 @@ a uint32 length (including the NUL), the bytes and a NUL; sequences are a uint32
 elements. Fixed arrays (``float64[9]``) have no count.
 
 Only the types on the contract's streams are covered: ``sensor_msgs/JointState``,
-``sensor_msgs/Imu`` and ``builtin_interfaces/Time``. Tests compare both directions with the
-independent ``rosbags`` codec and with rclpy's own deserialiser.
+``sensor_msgs/Imu`` and ``builtin_interfaces/Time``, and the event log's
+``rcl_interfaces/Log``. Tests compare both directions with the independent ``rosbags`` codec
+and with rclpy's own (de)serialiser.
 """
 
 from __future__ import annotations
@@ -285,3 +286,52 @@ def header_stamp_ns(data: bytes) -> int | None:
     if nsec >= 1_000_000_000:
         return None
     return sec * 1_000_000_000 + nsec
+
+
+_LOG_HEAD = struct.Struct("<4siIB")  # encapsulation, stamp sec, nanosec, level
+
+
+@dataclass(frozen=True)
+class LogView:
+    """A decoded ``rcl_interfaces/Log`` (stamp in ns; ``level`` 10-50, see its constants)."""
+
+    stamp_ns: int
+    level: int
+    name: str
+    msg: str
+    file: str
+    function: str
+    line: int
+
+
+def encode_log(
+    stamp_ns: int, level: int, name: str, msg: str, file: str = "", function: str = "", line: int = 0
+) -> bytes:
+    """Serialized ``rcl_interfaces/Log``: stamp (ns), level (uint8), the logger's name, the
+    message, the source file and function, and the line (uint32)."""
+    out = _LOG_HEAD.pack(ENCAPSULATION, *divmod(stamp_ns, 1_000_000_000), level)
+    for s in (name, msg, file, function):
+        out += _string(s, len(out) - 4)
+    return out + b"\x00" * _pad(len(out) - 4, 4) + _U32.pack(line)
+
+
+def decode_log(data: bytes) -> LogView:
+    """Decode a serialized ``rcl_interfaces/Log``.
+
+    Raises:
+        CdrError: not little-endian CDR, truncated, or a string that does not decode.
+    """
+    if len(data) < _LOG_HEAD.size or data[:2] != ENCAPSULATION[:2]:
+        raise CdrError("not a little-endian CDR message")
+    try:
+        _, sec, nsec, level = _LOG_HEAD.unpack_from(data)
+        pos = _LOG_HEAD.size - 4
+        texts = []
+        for _ in range(4):  # name, msg, file, function
+            s, pos = _read_string(data, pos)
+            texts.append(s)
+        pos += _pad(pos, 4)
+        (line,) = _U32.unpack_from(data, 4 + pos)
+    except (struct.error, UnicodeDecodeError) as exc:
+        raise CdrError(f"truncated or corrupt Log ({exc})") from None
+    return LogView(sec * 1_000_000_000 + nsec, level, *texts, line)

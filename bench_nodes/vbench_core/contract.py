@@ -94,6 +94,9 @@ STATUS_QOS = QosSpec("reliable", "volatile", 50)
 NEWEST_QOS = QosSpec("best_effort", "volatile", 1)
 # The e-stop is latched: a late joiner still sees the last state.
 LATCHED_QOS = QosSpec("reliable", "transient_local", 1)
+EVENTS_QOS = QosSpec("reliable", "transient_local", 100)
+"""The event log's QoS: a late-joining recorder still receives the events published before it
+discovered the publisher (the console makes a new publisher for each run)."""
 
 
 @dataclass(frozen=True)
@@ -206,6 +209,20 @@ ESTOP = Topic(
     LATCHED_QOS,
     "data=true trips the bench at once (latched)",
 )
+EVENTS = Topic(
+    "/vbench/events",
+    "rcl_interfaces/msg/Log",
+    None,
+    FRAME_BENCH,
+    EVENTS_QOS,
+    "stamp = the event's sample-clock stamp (the newest sample stamp seen; the wall clock "
+    "before a run's first sample); level 20 info, 30 warn, 40 error (a trip), 50 fatal "
+    "(an e-stop); name = who acted (`console/<session>` or a node); msg = what happened; "
+    "file, function, line unused",
+)
+"""The operator's event log (:mod:`vbench_core.events`): every press on the console (start,
+stop, e-stop, reset and its acknowledgement) and every trip it observes; recorded into every
+bag, never replayed unless named, never checked for gaps (an event topic: no rate)."""
 
 SAFETY_ACK_EVERY = 4
 """The supervisor answers on SAFETY_CHECKED every this many samples (at most)."""
@@ -236,6 +253,7 @@ TOPICS: tuple[Topic, ...] = (
     DISPLACEMENT,
     *STATUS_BY_NODE.values(),
     ESTOP,
+    EVENTS,
     SAFETY_CHECKED,
 )
 

@@ -38,6 +38,8 @@ EXPECTED_ORDER = {
         "builtin_interfaces/Time",
     ],
     "std_msgs/msg/Bool": [],
+    # its constants (uint8 DEBUG=10 ...) are primitive fields to the pattern; the stamp's type
+    "rcl_interfaces/msg/Log": ["builtin_interfaces/Time"],
     "builtin_interfaces/msg/Time": [],
 }
 

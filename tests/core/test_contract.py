@@ -11,8 +11,11 @@ from vbench_core import contract, sampletime
 from vbench_ros import rostypes
 
 
-def test_every_topic_type_imports_and_is_a_common_interface() -> None:
+def test_every_topic_type_imports_and_is_a_standard_interface() -> None:
+    """common_interfaces types, and rcl_interfaces' Log for the event log (a core ROS 2
+    package, in every install and in rosbags' typestore)."""
     allowed = {"sensor_msgs", "std_msgs", "diagnostic_msgs", "builtin_interfaces"}
+    allowed.add("rcl_interfaces")
     for t in contract.TOPICS:
         cls = rostypes.msg_class(t)
         assert t.msg_type.split("/")[0] in allowed
@@ -26,6 +29,28 @@ def test_stamps_are_exact_sample_clock_times() -> None:
     stamps = [sampletime.stamp_ns(t0, k, 1000) for k in range(5000)]
     assert all(b - a == 1_000_000 for a, b in itertools.pairwise(stamps))
     assert sampletime.stamp_ns(t0, 3, 3) == t0 + 1_000_000_000  # integer arithmetic, no drift
+
+
+def test_the_event_log_topic() -> None:
+    """The console's names: the event log is an event topic (no rate, so never a stream nor
+    checked for gaps) after the e-stop, latched deep enough for a run's presses, and its
+    levels are the Log message's own constants."""
+    from rcl_interfaces.msg import Log
+
+    from vbench_core import events
+
+    t = contract.EVENTS
+    assert (t.name, t.msg_type, t.rate_hz) == ("/vbench/events", "rcl_interfaces/msg/Log", None)
+    assert t.qos == contract.EVENTS_QOS == contract.QosSpec("reliable", "transient_local", 100)
+    assert t.frame_id == contract.FRAME_BENCH
+    names = [x.name for x in contract.TOPICS]
+    assert names.index(t.name) == names.index(contract.ESTOP.name) + 1
+    assert t not in contract.STREAMS and not contract.is_status(t.name)
+    assert rostypes.msg_class(t) is Log
+    q = rostypes.qos_profile(t.qos)
+    assert q.depth == 100 and q.durability.name == "TRANSIENT_LOCAL"
+    got = (events.DEBUG, events.INFO, events.WARN, events.ERROR, events.FATAL)
+    assert got == (Log.DEBUG, Log.INFO, Log.WARN, Log.ERROR, Log.FATAL)
 
 
 def test_qos_profiles_build() -> None:
