@@ -114,3 +114,58 @@ def test_header_stamp_never_raises() -> None:
         b"\x00\x01\x00\x00" + b"\x00" * 4 + (10**9).to_bytes(4, "little"),
     ):
         assert cdr.header_stamp_ns(bad) is None
+
+
+LOG = "rcl_interfaces/msg/Log"
+LOG_CASES = [  # (sec, nanosec, level, name, msg, file, function, line)
+    (1_765_000_000, 999_999_999, 20, "console/a1b2", "start", "", "", 0),
+    (12, 0, 50, "console/a1b2", "e-stop pressed", "", "", 0),
+    (0, 1, 40, "vbench_supervisor", "trip: |a| 52.1 m/s² > 49 (5 g)", "sup.py", "grade", 314),
+    (3, 4, 10, "", "", "", "", 0),
+    (2**31 - 1, 5, 30, "n" * 7, "m" * 5, "f" * 6, "g" * 1, 2**32 - 1),  # every padding
+]
+
+
+def _rclpy_log(sec: int, nsec: int, level: int, *texts_line: object) -> bytes:
+    """The bytes rclpy's typesupport serialises (its padding need not be zero)."""
+    from rcl_interfaces.msg import Log
+    from rclpy.serialization import serialize_message
+
+    name, msg, file, function, line = texts_line
+    m = Log(level=level, name=name, msg=msg, file=file, function=function, line=line)
+    m.stamp.sec, m.stamp.nanosec = sec, nsec
+    return bytes(serialize_message(m))
+
+
+@pytest.mark.parametrize("case", LOG_CASES)
+def test_log_decodes_as_rosbags_reads_rclpys_bytes(case: tuple) -> None:
+    """Bytes that rclpy serialises, decoded by ours and by rosbags' independent deserialiser:
+    every field equal; ours encode to rosbags' own bytes, which rclpy reads back."""
+    from rcl_interfaces.msg import Log
+    from rclpy.serialization import deserialize_message
+
+    sec, nsec, level, name, msg, file, function, line = case
+    data = _rclpy_log(*case)
+    ref = TS.deserialize_cdr(data, LOG)
+    got = cdr.decode_log(data)
+    assert got.stamp_ns == ref.stamp.sec * 10**9 + ref.stamp.nanosec == sec * 10**9 + nsec
+    assert (got.level, got.name, got.msg) == (ref.level, ref.name, ref.msg) == (level, name, msg)
+    assert (got.file, got.function, got.line) == (ref.file, ref.function, ref.line)
+    assert (got.file, got.function, got.line) == (file, function, line)
+    ours = cdr.encode_log(sec * 10**9 + nsec, level, name, msg, file, function, line)
+    assert ours == bytes(TS.serialize_cdr(ref, LOG))
+    back = deserialize_message(ours, Log)
+    assert (back.stamp.sec, back.stamp.nanosec, back.level, back.msg, back.line) == (
+        sec,
+        nsec,
+        level,
+        msg,
+        line,
+    )
+
+
+def test_corrupt_log_bytes_are_refused() -> None:
+    good = cdr.encode_log(5 * 10**9, 40, "console/x", "trip")
+    for bad in (b"", good[:12], good[:-1], b"\x01\x00" + good[2:], good[:20] + b"\xff" * 4):
+        with pytest.raises(cdr.CdrError):
+            cdr.decode_log(bad)
