@@ -305,7 +305,13 @@ class LogView:
 
 
 def encode_log(
-    stamp_ns: int, level: int, name: str, msg: str, file: str = "", function: str = "", line: int = 0
+    stamp_ns: int,
+    level: int,
+    name: str,
+    msg: str,
+    file: str = "",
+    function: str = "",
+    line: int = 0,
 ) -> bytes:
     """Serialized ``rcl_interfaces/Log``: stamp (ns), level (uint8), the logger's name, the
     message, the source file and function, and the line (uint32)."""

@@ -58,8 +58,7 @@ def read_events(path: str | Path) -> list[Event]:
             raise
         except Exception as exc:  # any decode error (McapError, zstd, struct, EOF): damage
             raise BagReadError(
-                f"'{f}' is corrupted or truncated ({type(exc).__name__}); "
-                "run 'vbench bag recover'"
+                f"'{f}' is corrupted or truncated ({type(exc).__name__}); run 'vbench bag recover'"
             ) from None
     events.sort(key=lambda e: e[:2])
     return sorted((e for *_, e in events), key=lambda e: e.stamp_ns)

@@ -64,6 +64,4 @@ def summary_line(events: Iterable[Event]) -> str:
     """``events: N (E errors, F e-stops)``: how many events, how many were trips (``ERROR``)
     and how many e-stops (``FATAL``)."""
     levels = [e.level for e in events]
-    return (
-        f"events: {len(levels)} ({levels.count(ERROR)} errors, {levels.count(FATAL)} e-stops)"
-    )
+    return f"events: {len(levels)} ({levels.count(ERROR)} errors, {levels.count(FATAL)} e-stops)"
