@@ -18,7 +18,9 @@ clock (:class:`vbench_core.replay_pacing.Pacer`) are pure modules (no rclpy in t
 
 Safety: ``/vbench/estop`` is only replayed when ``topics`` names it. A recorded e-stop replayed
 onto a live bench would trip it (it is latched: every node that joins later sees it too), and a
-recorded ``false`` could be taken for the operator's word. The other topics are the live contract
+recorded ``false`` could be taken for the operator's word. The event log, ``/vbench/events``,
+likewise (``vbench_bag.window.NAMED_ONLY``): replayed presses would read as a live operator's,
+and a recorder on the domain would write them into its bag. The other topics are the live contract
 topics too. Setpoints are the exception: by default they go to ``contract.REPLAY_SETPOINT``,
 where no actuator listens; ``to_actuator`` puts them on the live setpoint topic, and is refused
 while any other node publishes the bench's feedback on the domain (that may be a real
@@ -134,7 +136,7 @@ class ReplayNode(Node):
                 ("bag", ""),
                 ("rate", 1.0),
                 ("loop", False),
-                ("topics", Parameter.Type.STRING_ARRAY),  # unset: every topic but the e-stop
+                ("topics", Parameter.Type.STRING_ARRAY),  # unset: all but the e-stop and events
                 ("start_s", 0.0),
                 ("duration_s", 0.0),  # 0: to the end of the bag
                 ("clock", False),

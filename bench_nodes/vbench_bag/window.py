@@ -24,6 +24,9 @@ from vbench_core import contract
 DEFAULT_QOS = contract.QosSpec("reliable", "volatile", 1000)
 """QoS of a channel that is neither described in the bag nor in the contract."""
 MIN_PERIOD_NS = 1_000_000  # a looped one-message window repeats every 1 ms, not in a busy loop
+NAMED_ONLY = (contract.ESTOP.name, contract.EVENTS.name)
+"""Topics replayed only when named: a recorded e-stop would trip a live bench (it is latched),
+and a recorded event log would read as a live operator's presses (also latched)."""
 
 
 @dataclass(frozen=True)
@@ -88,9 +91,9 @@ def qos_from_offered(text: str) -> contract.QosSpec | None:
 
 
 def default_topics(available: Sequence[str]) -> list[str]:
-    """The topics replayed when none are named: every channel but the e-stop (see the module
-    docstring)."""
-    return [t for t in available if t != contract.ESTOP.name]
+    """The topics replayed when none are named: every channel but :data:`NAMED_ONLY` (the
+    e-stop and the event log)."""
+    return [t for t in available if t not in NAMED_ONLY]
 
 
 def _summary(f: Path, truncated: str) -> Any:
@@ -128,7 +131,7 @@ def _channels(summaries: list[Any], topics: Sequence[str] | None, p: Path) -> li
             f"topic '{unknown[0]}' is not in '{p}' (it has {', '.join(sorted(by_topic))})"
         )
     if not chosen:
-        raise RecordingError(f"'{p}' has no topic to replay (the e-stop only on request)")
+        raise RecordingError(f"'{p}' has no topic to replay (the e-stop and the event log only on request)")
     contract_qos = {t.name: t.qos for t in contract.TOPICS}
     contract_qos[contract.LEGACY_STATUS] = contract.STATUS_QOS  # an older bag's
     channels: list[ReplayChannel] = []

@@ -27,7 +27,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--topics",
         nargs="+",
         metavar="T",
-        help="topics to replay (default: all but /vbench/estop, never replayed unless named)",
+        help="topics to replay (default: all but /vbench/estop and /vbench/events, never "
+        "replayed unless named)",
     )
     p.add_argument(
         "--start-s",

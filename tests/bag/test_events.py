@@ -126,3 +126,21 @@ def test_recover_keeps_the_events(tmp_path: Path, capsys: pytest.CaptureFixture[
     res = json.loads(capsys.readouterr().out)
     assert res["messages"][contract.EVENTS.name] == len(EVENTS)
     assert read_events(bag) == read_events(src)
+
+
+def test_replay_leaves_the_events_out_unless_named(tmp_path: Path) -> None:
+    """As the e-stop: a replayed log would read as a live operator's presses."""
+    from vbench_bag.window import default_topics, load_window
+
+    bag = tmp_path / "b"
+    write_events_bag(bag)
+    names = [t.name for t in contract.TOPICS]
+    assert default_topics(names) == [
+        n for n in names if n not in (contract.ESTOP.name, contract.EVENTS.name)
+    ]
+    window = load_window(bag, None)
+    assert {c.name for c in window.channels} == set(default_topics(names))
+    assert len(window.data) == 3000  # the samples, no event
+    named = load_window(bag, [contract.EVENTS.name])
+    assert [c.qos for c in named.channels] == [contract.EVENTS_QOS]
+    assert [cdr.decode_log(d).msg for d in named.data] == [e.text for e in EVENTS]

@@ -1,5 +1,6 @@
 """`vbench replay` over real DDS: recorded timing, no loss when accelerated, byte-identical
-re-recording, the e-stop left out unless named, and one-line errors for bad input."""
+re-recording, the e-stop and the event log left out unless named, and one-line errors for bad
+input."""
 
 from __future__ import annotations
 
@@ -17,6 +18,7 @@ import pytest
 
 from tests.conftest import BIN, REPO, Processes, vbench_exe
 from vbench_bag import cdr
+from vbench_bag.window import NAMED_ONLY
 from vbench_bag.writer import BagWriter
 from vbench_core import contract, sampletime
 
@@ -47,6 +49,9 @@ def _rows(rng: np.random.Generator) -> list[tuple[str, bytes, int, int]]:
     disp = cdr.JointStateCodec("bench", ["suspension", "tyre"], 2, 0, 2)
     imu = cdr.ImuCodec("sprung_mass")
     rows = [(contract.ESTOP.name, received(Bool(data=False)), T0_NS + 10_000, T0_NS)]
+    for i, text in enumerate(("start", "stop")):  # the operator's presses, as the console logs
+        ev = cdr.encode_log(T0_NS + i * 5 * 10**9, 20, "console/test", text)
+        rows.append((contract.EVENTS.name, ev, T0_NS + i * 5 * 10**9 + 20_000, T0_NS))
     for k in range(FS_HZ * SECONDS):
         stamp = sampletime.stamp_ns(T0_NS, k, FS_HZ)
         sec, nsec = divmod(stamp, 1_000_000_000)
@@ -94,7 +99,8 @@ def _rows(rng: np.random.Generator) -> list[tuple[str, bytes, int, int]]:
 
 @pytest.fixture(scope="session")
 def source_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A 10 s, 1 kHz recording of every contract topic (plus one latched e-stop message),
+    """A 10 s, 1 kHz recording of every contract topic (plus one latched e-stop message and two
+    events),
     written by the recorder's BagWriter: a rosbag2-style MCAP bag."""
     bag = tmp_path_factory.mktemp("replay") / "src"
     w = BagWriter(bag, contract.TOPICS, {"source": "test_replay_ros"})
@@ -203,17 +209,17 @@ def test_replay_at_rate_1_loses_and_reorders_nothing(
 def test_replay_at_rate_5_loses_nothing(
     source_bag: Path, ros_env: dict[str, str], procs: Processes, tmp_path: Path
 ) -> None:
-    """Five times faster, every replayed topic: each count equals the bag's. The e-stop is not
-    replayed when --topics does not name it."""
+    """Five times faster, every replayed topic: each count equals the bag's. The e-stop and the
+    event log are not replayed when --topics does not name them."""
     msgs = _messages(source_bag)
-    counts = {n: len(v) for n, v in msgs.items() if n != contract.ESTOP.name}
+    counts = {n: len(v) for n, v in msgs.items() if n not in NAMED_ONLY}
     probe = _probe(procs, ros_env, tmp_path / "p.npz", counts)
     rp = _replay(procs, ros_env, str(source_bag), "--rate", "5", "--wait-subscribers", "1")
     rc, out, err = _finish(rp)
     assert rc == 0, err[-2000:]
     assert _finish(probe)[0] == 0
     s = _summary(out)
-    assert s["published"] == counts and contract.ESTOP.name not in s["published"]
+    assert s["published"] == counts and not set(NAMED_ONLY) & set(s["published"])
     got = np.load(tmp_path / "p.npz")
     received = {n: int(got[f"t{i}_recv_ns"].size) for i, n in enumerate(counts)}
     recorded_s = max(m[-1][0] for m in msgs.values()) - min(m[0][0] for m in msgs.values())
@@ -229,7 +235,7 @@ def test_rerecording_a_replay_gives_the_same_messages(
 ) -> None:
     """Replay into vbench-recorder: per topic, the new bag holds the same message bytes in the
     same order. Status: the recorder's own status messages come on top, on its own topic;
-    e-stop: not replayed."""
+    e-stop and events: not replayed."""
     new = tmp_path / "again"
     rec = procs.start([str(BIN / "vbench-recorder"), "--ros-args", "-p", f"bag:={new}"], ros_env)
     rp = _replay(procs, ros_env, str(source_bag), "--rate", "1", "--wait-subscribers", "1")
@@ -239,13 +245,13 @@ def test_rerecording_a_replay_gives_the_same_messages(
     rc, _, rec_err = _finish(rec, timeout=60)
     assert rc == 0, rec_err[-2000:]
     src, got = _messages(source_bag), _messages(new)
-    replayed = {n: len(m) for n, m in src.items() if n != contract.ESTOP.name}
+    replayed = {n: len(m) for n, m in src.items() if n not in NAMED_ONLY}
     assert _summary(out)["published"] == replayed
     for topic, m in src.items():
         want = [d for _, d in m]
         have = [d for _, d in got[topic]]
-        if topic == contract.ESTOP.name:
-            assert have == [] and len(want) == 1
+        if topic in NAMED_ONLY:
+            assert have == [] and len(want) == {contract.ESTOP.name: 1}.get(topic, 2), topic
         elif contract.is_status(topic):
             from diagnostic_msgs.msg import DiagnosticArray
             from rclpy.serialization import deserialize_message
@@ -309,14 +315,14 @@ def test_node_without_a_bag_parameter_is_one_line_and_exit_2(ros_env: dict[str, 
     assert r.returncode == 2 and len(lines) == 1 and "'bag'" in lines[0], r.stderr
 
 
-def test_estop_is_replayed_only_when_named(
+def test_estop_and_events_are_replayed_only_when_named(
     source_bag: Path, ros_env: dict[str, str], procs: Processes, tmp_path: Path
 ) -> None:
-    """--topics naming the e-stop replays it (latched QoS from the bag), with the others named;
-    --clock publishes the bag time on /clock."""
+    """--topics naming the e-stop and the event log replays them (latched QoS from the bag),
+    with the others named; --clock publishes the bag time on /clock."""
     msgs = _messages(source_bag)
     status = contract.STATUS_BENCH.name
-    want = {contract.ESTOP.name: 1, status: len(msgs[status])}
+    want = {contract.ESTOP.name: 1, contract.EVENTS.name: 2, status: len(msgs[status])}
     probe = _probe(procs, ros_env, tmp_path / "p.npz", want | {"/clock": 0})
     rp = _replay(
         procs,
@@ -335,8 +341,8 @@ def test_estop_is_replayed_only_when_named(
     assert _finish(probe)[0] == 0
     assert _summary(out)["published"] == want
     got = np.load(tmp_path / "p.npz")
-    assert [int(got[f"t{i}_recv_ns"].size) for i in range(2)] == list(want.values())
-    clock = got["t2_stamp_ns"]  # best effort, 100 Hz for the ~1 s of the replay
+    assert [int(got[f"t{i}_recv_ns"].size) for i in range(len(want))] == list(want.values())
+    clock = got[f"t{len(want)}_stamp_ns"]  # best effort, 100 Hz for the ~1 s of the replay
     first = min(m[0][0] for n, m in msgs.items() if n in want)
     last = max(m[-1][0] for n, m in msgs.items() if n in want)
     print(f"\n/clock: {clock.size} messages, {(clock[-1] - clock[0]) * 1e-9:.3f} s of bag time")
