@@ -11,7 +11,8 @@ removed), from the sensor readings only:
   the run's own metadata;
 - peaks, crest factors, and the share of the window in saturation (accelerometer and both
   displacement sensors);
-- the road as played (the actuator setpoint) fitted back to an ISO 8608 class.
+- the road as played (the actuator setpoint) fitted back to an ISO 8608 class;
+- the operator's event log (``contract.EVENTS``), its times from the run's first sample.
 
 Runs are grouped by suspension. With repeats (several bags of one suspension), each metric is
 the mean with a 95 % confidence interval (Student t, n − 1 degrees of freedom). Change against
@@ -32,9 +33,11 @@ import numpy as np
 from analysis.recorded import FIELDS_READ, RecordedRun, from_bag, require_window
 from analysis.spectra import psd, transmissibility
 from analysis.weighting import wk_weighted
+from vbench_bag.events import read_events
 from vbench_bag.reader import BagReadError, load, recovery_note, require_constants
 from vbench_core import contract, iso8608
 from vbench_core.errors import VbenchError
+from vbench_core.events import Event, level_name, since_s, summary_line
 from vbench_core.indicators import (
     SETTLE_S,
     crest_factor,
@@ -110,6 +113,23 @@ class RunSummary:
     setup: dict[str, str] = field(default_factory=dict)
     """What sets the road played and the analysis (:data:`SETUP_FIELDS`), as text: runs that
     are compared must agree on every one."""
+    events: tuple[Event, ...] = ()
+    """The operator's event log, in stamp order (:func:`vbench_bag.events.read_events`)."""
+    t0_ns: int = 0
+    """The stamp of the run's first sample (ns): the events' times count from it."""
+
+    def event_rows(self) -> list[dict[str, Any]]:
+        """The events as JSON-ready rows: ``stamp_s`` (s from the run's first sample; negative
+        before it), ``level`` (its name), ``who`` and ``text``."""
+        return [
+            {
+                "stamp_s": since_s(e, self.t0_ns),
+                "level": level_name(e.level),
+                "who": e.who,
+                "text": e.text,
+            }
+            for e in self.events
+        ]
 
 
 SETUP_FIELDS = (
@@ -143,6 +163,7 @@ def summarise(path: str | Path, seg_s: float = 20.0, settle_s: float = SETTLE_S)
     run, bag_path, recovered = bag.run, bag.path, recovery_note(bag)
     rec = from_bag(bag, settle_s=settle_s, consume=True)  # the messages: from here on, grids
     fs, window, metrics, findings = rec.fs_hz, rec.window, rec.metrics, rec.findings
+    t0_ns = int(rec.clock.t0_ns)
     sp_name = contract.ACTUATOR_SETPOINT.name
     require_window(
         bag_path, "setpoint", sp_name, rec.road_m, rec.placements[sp_name], window, findings
@@ -207,6 +228,8 @@ def summarise(path: str | Path, seg_s: float = 20.0, settle_s: float = SETTLE_S)
             **{k: run.get(k, "") for k, _, _ in SETUP_FIELDS if k != "window_s"},
             "window_s": f"{window.start / fs:g}-{window.stop / fs:g}",
         },
+        events=tuple(read_events(path)),
+        t0_ns=t0_ns,
     )
 
 
@@ -291,7 +314,8 @@ class Comparison:
     :func:`setup_differences` names them; empty when they agree."""
 
     def as_dict(self) -> dict[str, Any]:
-        """JSON-ready: runs, groups (mean, ci95, n, values in SI) and changes (%)."""
+        """JSON-ready: runs (with their events), groups (mean, ci95, n, values in SI) and
+        changes (%)."""
         return {
             "baseline": self.baseline,
             "suspensions": self.order,
@@ -305,6 +329,7 @@ class Comparison:
                     "recovered": r.recovered,
                     **r.values,
                     "findings": r.findings,
+                    "events": r.event_rows(),
                 }
                 for r in self.runs
             ],
@@ -364,6 +389,12 @@ def warnings(runs: list[RunSummary]) -> list[str]:
                 f"8608's 2: it is not class {r.road_fit.road_class} in the standard's sense"
             )
     return out
+
+
+def event_lines(runs: list[RunSummary]) -> list[str]:
+    """One line per run that has events, for the text output after the table:
+    ``events: N (E errors, F e-stops) in '<bag>'``; none for a run without events."""
+    return [f"{summary_line(r.events)} in '{r.path}'" for r in runs if r.events]
 
 
 def compare(

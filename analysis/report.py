@@ -13,7 +13,8 @@ Figures, one run per line (the first run of each suspension where runs are repea
 
 Each figure has a title or a numbered caption; ``report.md`` opens with one line naming the
 class, speed, high-pass, duration, seeds and analysis window, and gives bag paths relative to
-the report's folder.
+the report's folder. Each run with events ends it with an "Event log" section: a table of its
+events (time from the run's first sample, level, who, what).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ import numpy as np
 
 from analysis.compare import HEADLINE, METRICS, SERIES_S, Comparison, RunSummary, table
 from vbench_core.errors import VbenchError
+from vbench_core.events import summary_line
 
 
 def _first_runs(c: Comparison) -> list[RunSummary]:
@@ -203,6 +205,33 @@ def _relative(path: Path, out: Path) -> str:
         return str(path)
 
 
+def _cell(text: str) -> str:
+    """Text as one markdown table cell: pipes escaped, line breaks as spaces."""
+    return " ".join(text.split()).replace("|", "\\|")
+
+
+def event_log(r: RunSummary, out: Path) -> list[str]:
+    """A run's "Event log" section (markdown lines; none for a run without events): a table of
+    time (s from the run's first sample), level, who and what."""
+    if not r.events:
+        return []
+    lines = [
+        "",
+        f"## Event log: {r.suspension}, seed {r.seed}",
+        "",
+        f"`{_relative(r.path, out)}`: {summary_line(r.events)}; times from the run's first sample.",
+        "",
+        "| time (s) | level | who | what |",
+        "|---:|---|---|---|",
+    ]
+    for row in r.event_rows():
+        lines.append(
+            f"| {row['stamp_s']:.3f} | {row['level']} | {_cell(row['who'])} | "
+            f"{_cell(row['text'])} |"
+        )
+    return lines
+
+
 def write_report(c: Comparison, out: Path) -> Path:
     """Write ``report.md`` and its figures into ``out`` (created; existing files refused)."""
 
@@ -280,5 +309,7 @@ def write_report(c: Comparison, out: Path) -> Path:
             f"| `{_relative(r.path, out)}` | {r.suspension} | {r.seed} | {f.road_class} | "
             f"{f.gd_n0_m3 * 1e6:.0f} | {f.free_waviness:.2f} |"
         )
+    for r in c.runs:
+        lines += event_log(r, out)
     md.write_text("\n".join(lines) + "\n")
     return md

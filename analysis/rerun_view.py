@@ -15,6 +15,7 @@ reduced to ``[A-Za-z0-9_.-]``.
 | /runs/<run>/psd/sprung_accel | BarChart | f (Hz) | PSD of the sprung accel. ((m/s²)²/Hz) |
 | /runs/<run>/psd/road | BarChart | f (Hz) | PSD of the road setpoint (m²/Hz) |
 | /runs/<run>/transmissibility | BarChart | f (Hz) | abs(H1), road to sprung acceleration (1) |
+| /runs/<run>/events | TextLog | sample_time | the operator's event log: ``who: what``, its level |
 | /info/<run> | TextDocument | static | the run's metadata (markdown) |
 | /comparison | TextDocument | static | the three RMS indicators per run (markdown) |
 
@@ -24,7 +25,13 @@ series over that window is its indicator in ``/comparison``. The tyre load is
 ``vbench_core.indicators.tyre_load_from_rod`` with k_t and c_t from the run's metadata.
 
 Blueprint (sent with the recording): one TimeSeriesView per time-series quantity, the runs
-overlaid; a BarChartView per spectrum; tabs with the comparison and each run's info page.
+overlaid; a BarChartView per spectrum; tabs with the comparison and each run's info page, and,
+when a run has events, an event-log TextLogView of every run's.
+
+Events (``contract.EVENTS``, read by :func:`vbench_bag.events.read_events`) are logged at
+their own stamps on ``sample_time``, so a press lines up with the samples around it (one before
+the run's first sample has a negative time); the Log levels map to Rerun's (``LEVELS``: fatal,
+an e-stop, is CRITICAL). A run without events has no ``events`` entity.
 
 Output: with ``--rrd`` an .rrd file; without, the native viewer (``rerun`` beside this
 interpreter, else on PATH) is started detached on port ``VIEWER_PORT``, or the one already
@@ -72,9 +79,11 @@ import numpy as np
 
 from analysis import spectra
 from analysis.recorded import FIELDS_READ, accel_z, column, from_bag, require_window
+from vbench_bag.events import read_events
 from vbench_bag.reader import Bag, load, recovery_note
-from vbench_core import contract
+from vbench_core import contract, events
 from vbench_core.errors import VbenchError
+from vbench_core.events import Event
 from vbench_core.indicators import RunMetrics, Window, tyre_load_from_rod
 from vbench_core.samplegrid import Findings, describe
 
@@ -120,6 +129,15 @@ PALETTE: tuple[tuple[int, int, int], ...] = (
     (127, 127, 127),
 )
 _LONG_KEYS = ("suspension_yaml",)  # shown as a YAML block on the info page
+EVENTS_LEAF = "events"
+LEVELS: dict[int, str] = {
+    events.DEBUG: "DEBUG",
+    events.INFO: "INFO",
+    events.WARN: "WARN",
+    events.ERROR: "ERROR",
+    events.FATAL: "CRITICAL",
+}
+"""The Log levels as Rerun's ``TextLogLevel`` names; a level between two takes the lower."""
 
 
 class ViewerError(VbenchError):
@@ -147,6 +165,8 @@ class RunView:
     series: dict[str, tuple[np.ndarray, np.ndarray]]  # leaf -> (time since t0 (ns), values)
     spectra: dict[str, Spectrum]  # leaf -> spectrum
     findings: Findings = field(default_factory=dict)  # left off the grid (samplegrid)
+    events: tuple[Event, ...] = ()  # the operator's event log, in stamp order
+    t0_ns: int = 0  # the stamp of the run's first sample (ns): sample_time 0
 
 
 @dataclass(frozen=True)
@@ -235,11 +255,18 @@ def run_names(bags: Sequence[Named], name_by: str = "suspension") -> list[str]:
     return out
 
 
-def prepare(bag: Bag, name: str, consume: bool = False) -> RunView:
+def rerun_level(level: int) -> str:
+    """A Log level as a Rerun ``TextLogLevel`` name (:data:`LEVELS`; below DEBUG: TRACE)."""
+    below = [v for k, v in LEVELS.items() if k <= level]
+    return below[-1] if below else "TRACE"
+
+
+def prepare(bag: Bag, name: str, consume: bool = False, event_log: Sequence[Event] = ()) -> RunView:
     """Everything ``vbench view`` logs for one bag: the time series hold the run's own
     messages (placed on its sample grid, or a bench stream's before and after the run) with
     finite values; what was left off the grid is on the info page. With ``consume``, each
     stream's messages are dropped from ``bag`` once its series is made (memory).
+    ``event_log``: the bag's events (:func:`vbench_bag.events.read_events`).
 
     Raises:
         BagReadError: the bag lacks run metadata or samples in its analysis window.
@@ -292,7 +319,17 @@ def prepare(bag: Bag, name: str, consume: bool = False) -> RunView:
         "transmissibility": transmissibility(road_w, acc_w, fs),
     }
     return RunView(
-        name, bag.path, dict(bag.run), fs, win, rec.metrics, series, spectra, rec.findings
+        name,
+        bag.path,
+        dict(bag.run),
+        fs,
+        win,
+        rec.metrics,
+        series,
+        spectra,
+        rec.findings,
+        tuple(event_log),
+        int(t0),
     )
 
 
@@ -347,8 +384,9 @@ def info_markdown(r: RunView) -> str:
     return "\n".join(lines) + "\n"
 
 
-def build_blueprint(names: Sequence[str]) -> rrb.Blueprint:
-    """Time-series views (runs overlaid), spectrum views, and the text pages.
+def build_blueprint(names: Sequence[str], with_events: bool = False) -> rrb.Blueprint:
+    """Time-series views (runs overlaid), spectrum views, and the text pages (with
+    ``with_events``, the event log of every run too).
 
     View contents list ``/runs/<run>/<quantity>`` for every run: Rerun 0.41 queries support a
     ``/**`` suffix only, no ``*`` inside a path.
@@ -377,6 +415,14 @@ def build_blueprint(names: Sequence[str]) -> rrb.Blueprint:
     ]
     texts = [rrb.TextDocumentView(origin="/comparison", name="RMS comparison")]
     texts += [rrb.TextDocumentView(origin=f"/info/{n}", name=f"info: {n}") for n in names]
+    if with_events:
+        texts.append(
+            rrb.TextLogView(
+                origin="/runs",
+                contents=[f"/runs/{n}/{EVENTS_LEAF}" for n in names],
+                name="event log",
+            )
+        )
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(*time_views, name="time histories"),
@@ -416,6 +462,20 @@ def log_runs(rec: rr.RecordingStream, runs: Sequence[RunView], decimate: int) ->
                     s.value, abscissa=s.freq_hz, widths=np.full(s.value.size, width), color=color
                 ),
                 static=True,
+            )
+        if r.events:
+            rec.send_columns(
+                f"/runs/{r.name}/{EVENTS_LEAF}",
+                indexes=[
+                    rr.TimeColumn(
+                        TIMELINE,
+                        duration=np.array([e.stamp_ns - r.t0_ns for e in r.events], "m8[ns]"),
+                    )
+                ],
+                columns=rr.TextLog.columns(
+                    text=[f"{e.who}: {e.text}" for e in r.events],
+                    level=[rerun_level(e.level) for e in r.events],
+                ),
             )
         rec.log(
             f"/info/{r.name}",
@@ -546,7 +606,7 @@ def view(
         note = recovery_note(b)
         if note:
             print(note, file=sys.stderr)
-        runs.append(prepare(b, "", consume=True))
+        runs.append(prepare(b, "", consume=True, event_log=read_events(p)))
         del b
     named = [_Named(r.bag_path, r.run) for r in runs]
     runs = [replace(r, name=n) for r, n in zip(runs, run_names(named, name_by), strict=True)]
@@ -568,7 +628,7 @@ def view(
     else:
         rec.connect_grpc(f"rerun+http://127.0.0.1:{VIEWER_PORT}/proxy")
     rec.send_recording_name(" vs ".join(r.name for r in runs))
-    rec.send_blueprint(build_blueprint([r.name for r in runs]))
+    rec.send_blueprint(build_blueprint([r.name for r in runs], any(r.events for r in runs)))
     log_runs(rec, runs, n)
     try:
         rec.flush(timeout_sec=VIEWER_START_S)

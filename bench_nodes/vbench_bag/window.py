@@ -131,7 +131,9 @@ def _channels(summaries: list[Any], topics: Sequence[str] | None, p: Path) -> li
             f"topic '{unknown[0]}' is not in '{p}' (it has {', '.join(sorted(by_topic))})"
         )
     if not chosen:
-        raise RecordingError(f"'{p}' has no topic to replay (the e-stop and the event log only on request)")
+        raise RecordingError(
+            f"'{p}' has no topic to replay (the e-stop and the event log only on request)"
+        )
     contract_qos = {t.name: t.qos for t in contract.TOPICS}
     contract_qos[contract.LEGACY_STATUS] = contract.STATUS_QOS  # an older bag's
     channels: list[ReplayChannel] = []

@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from analysis.compare import compare, summarise, table, warnings
+from analysis.compare import compare, event_lines, summarise, table, warnings
 from analysis.report import write_report
 from vbench_bag.folders import expand
 from vbench_core.errors import ConfigError, VbenchError
@@ -47,7 +47,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def cmd_compare(args: argparse.Namespace) -> int:
     """Load every bag (any bad one: one line, exit 2), compare, print, report. A bag with
-    messages left off its sample grid (foreign stamps, NaN) gives one warning line on stderr."""
+    messages left off its sample grid (foreign stamps, NaN) gives one warning line on stderr;
+    a run with events, one line after the table (``events: N (E errors, F e-stops) in
+    '<bag>'``)."""
     if not args.settle_s >= 0.0:
         raise ConfigError(f"--settle-s must be >= 0 s, got {args.settle_s:g}")
     runs = []
@@ -77,4 +79,6 @@ def cmd_compare(args: argparse.Namespace) -> int:
         print(json.dumps(c.as_dict(), indent=1))
     else:
         print(table(c))
+        for line in event_lines(runs):
+            print(line)
     return 0

@@ -19,11 +19,12 @@ from analysis.bag_indicators import bag_metrics
 from analysis.compare import summarise
 from analysis.recorded import from_bag
 from tests.conftest import REPO, vbench_exe
-from vbench_bag.cdr import IMU_DOUBLES, IMU_LINEAR_ACCEL, ImuCodec, JointStateCodec
+from vbench_bag.cdr import IMU_DOUBLES, IMU_LINEAR_ACCEL, ImuCodec, JointStateCodec, encode_log
 from vbench_bag.reader import load
 from vbench_bag.writer import BagWriter
 from vbench_cli.run import print_summary
 from vbench_core import contract, sampletime
+from vbench_core.events import Event
 from vbench_core.samplegrid import SampleClock, describe, find_origin, place
 from vbench_core.sampletime import offset_ns
 
@@ -127,11 +128,13 @@ def write_bag(
     extra: Sequence[Extra] = (),
     edit: Callable | None = None,
     info_changes: dict[str, str] | None = None,
+    events: Sequence[Event] = (),
 ) -> Path:
     """A good 10 s run (the road a random walk, the sprung acceleration its second difference
     delayed 3 samples, pull-wire and pull-rod sines on offsets) plus ``extra`` messages written
     after the run's own; ``edit(topic, k, values)`` may change the run's own values, and
-    ``info_changes`` its run metadata."""
+    ``info_changes`` its run metadata; ``events`` go on the event log (its channel only then),
+    each logged at its stamp (at the first sample's, if before it)."""
     rng = np.random.default_rng(1)
     w = np.cumsum(rng.normal(0.0, 2e-5, N))
     acc = np.zeros(N)
@@ -178,7 +181,10 @@ def write_bag(
         ACC: lambda k: (acc[k],),
         DISP: lambda k: (wire[k], rod[k]),
     }
-    bw = BagWriter(folder, STREAMS, info)
+    bw = BagWriter(folder, (*STREAMS, contract.EVENTS) if events else STREAMS, info)
+    for e in events:
+        data = encode_log(e.stamp_ns, e.level, e.who, e.text)
+        bw.write(contract.EVENTS.name, data, max(e.stamp_ns, T0), max(e.stamp_ns, T0))
     for k in range(N):
         ns = sampletime.stamp_ns(T0, k, FS)
         for topic, values in own.items():
