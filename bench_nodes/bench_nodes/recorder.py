@@ -25,7 +25,10 @@ Wiring only; the bag format is :mod:`vbench_bag.writer`, the checks :mod:`vbench
   a free-running bench (the real one, or its stand-in: ``published_file`` says
   ``"free_running": true``) was publishing before the run and goes on after it, so its count
   is what its sample clock sent between the first and last sample received (the stamps);
-  gaps in the sample clock are found from the stamps;
+  gaps in the sample clock are found from the stamps, on the four streams only: the event topics
+  (``/vbench/estop``, the operator's ``/vbench/events``, no rate) are written and counted, never
+  tracked, and the event log's transient_local QoS brings the events published before the
+  recorder discovered their publisher;
 - the outcome comes from the road node's final word (``published_file``), else its status;
 - SIGINT or SIGTERM closes the bag cleanly with the run's outcome; after SIGKILL,
   ``vbench bag recover`` repairs it.
