@@ -153,12 +153,13 @@ def test_foxglove_client_reads_every_topic_with_the_bags_schemas(
         store.register(get_types_from_msg(c["schema"], c["schemaName"]))
     got = {c["topic"]: seen["messages"].get(i, []) for i, c in seen["channels"].items()}
     # every topic that carried messages in the run reached the client (the e-stop did not
-    # fire: no message), no more than the bridge forwarded (the server drops the oldest of a
+    # fire, and no console logged events: no message on either), no more than the bridge
+    # forwarded (the server drops the oldest of a
     # slow client's backlog, and what is queued when it stops)
     forwarded = summary["foxglove_forwarded"]
     counts = {seen["channels"][i]["topic"]: n for i, n in seen["counts"].items()}
     for t in contract.TOPICS:
-        if t is contract.ESTOP:
+        if t in (contract.ESTOP, contract.EVENTS):
             assert not got[t.name] and forwarded[t.name] == 0
             continue
         assert got[t.name], (t.name, counts, forwarded)
