@@ -77,10 +77,15 @@ def latencies(bag: Path, t_press_ns: int, w_nom: np.ndarray) -> dict[str, float]
                 if any(kv.key == "tripped" and kv.value for kv in st.values):
                     out["trip"] = (t - t_press_ns) / 1e6
             elif c.topic == contract.ACTUATOR_SETPOINT.name:
-                w.append(rd.deserialize(raw, c.msgtype).position[0])
+                m = rd.deserialize(raw, c.msgtype)
+                w.append((m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, m.position[0]))
                 t_w.append(t)
-    wr = np.asarray(w)
-    off = np.nonzero(np.abs(wr - w_nom[: wr.size]) > 1e-9)[0]
+    # each setpoint against the nominal sample its stamp names (k = (stamp - first) / 1 ms):
+    # a message the recorder lacked shifts nothing
+    k = np.rint((np.array([s for s, _ in w]) - w[0][0]) / 1e6).astype(int)
+    wr = np.array([x for _, x in w])
+    ok = k < w_nom.size
+    off = np.nonzero(np.abs(wr[ok] - w_nom[k[ok]]) > 1e-9)[0]
     if off.size:
         out["taper"] = (t_w[off[0]] - t_press_ns) / 1e6
     return out
