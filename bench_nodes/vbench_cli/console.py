@@ -15,6 +15,7 @@ import secrets
 import shutil
 import sys
 import threading
+import time
 from pathlib import Path
 from typing import Any
 
@@ -119,9 +120,16 @@ def cmd_console(args: argparse.Namespace) -> int:
     print(f"vbench console: {mode}; {net}; runs into {args.out}", flush=True)
     if token:
         print(f"vbench console: served on {args.listen}: the network can reach it", flush=True)
-    print(f"vbench console: {url}", flush=True)
     config = uvicorn.Config(app, host=args.listen, port=args.port, log_level="warning")
     server = uvicorn.Server(config)
+
+    def announce() -> None:  # the URL once the page is served, not before
+        while not server.started and not server.should_exit:
+            time.sleep(0.05)
+        if server.started:
+            print(f"vbench console: {url}", flush=True)
+
+    threading.Thread(target=announce, daemon=True).start()
     try:
         server.run()
     except SystemExit as exc:  # uvicorn exits when the port is taken
