@@ -55,8 +55,10 @@ def test_a_wrong_output_an_unknown_option_or_command_each_fail(tmp_path: Path) -
     r = _check(page)
     assert r.returncode == 1, r.stdout
     lines = r.stdout.splitlines()
-    assert f"{page}:4: 'vbench road check --class D --speed-kmh 40 --duration-s 200 --bogus 1'" \
-        ": vbench road check has no option --bogus" in lines  # fmt: skip
+    assert (
+        f"{page}:4: 'vbench road check --class D --speed-kmh 40 --duration-s 200 --bogus 1'"
+        ": vbench road check has no option --bogus" in lines
+    )
     assert f"{page}:1: 'vbench view --save x.rrd': vbench view has no option --save" in lines
     assert f"{page}:1: 'vbench nosuch': no such vbench command" in lines
     assert f"{page}:14: 'echo four' prints otherwise:" in lines

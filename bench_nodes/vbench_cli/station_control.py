@@ -64,10 +64,17 @@ class RunRequest:
     def argv(self) -> list[str]:
         """``vbench run`` arguments of a run (without the console's own)."""
         a = [
-            "--suspension", self.suspension, "--class", self.road_class,
-            "--speed-kmh", f"{self.speed_kmh:g}", "--duration-s", f"{self.duration_s:g}",
-            "--seed", str(self.seed),
-        ]  # fmt: skip
+            "--suspension",
+            self.suspension,
+            "--class",
+            self.road_class,
+            "--speed-kmh",
+            f"{self.speed_kmh:g}",
+            "--duration-s",
+            f"{self.duration_s:g}",
+            "--seed",
+            str(self.seed),
+        ]
         if self.highpass_hz:
             a += ["--highpass-hz", f"{self.highpass_hz:g}"]
         return a + self.live()

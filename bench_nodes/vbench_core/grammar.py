@@ -33,12 +33,34 @@ UNITS_BY_NAME = {"--fs": "Hz", "--band-lo": "cycles/m", "--band-hi": "cycles/m",
 
 UNITLESS = frozenset(
     {
-        "--seed", "--seeds", "--first-seed", "--waviness", "--pop-size", "--generations",
-        "--k", "--roads", "--workers", "--flow-window", "--iterations", "--gain",
-        "--first-gain", "--goal", "--reg", "--rate", "--decimate", "--wait-subscribers",
-        "--jobs", "--pc", "--pm", "--eta-c", "--eta-m", "--slope", "--port", "--domain-id",
+        "--seed",
+        "--seeds",
+        "--first-seed",
+        "--waviness",
+        "--pop-size",
+        "--generations",
+        "--k",
+        "--roads",
+        "--workers",
+        "--flow-window",
+        "--iterations",
+        "--gain",
+        "--first-gain",
+        "--goal",
+        "--reg",
+        "--rate",
+        "--decimate",
+        "--wait-subscribers",
+        "--jobs",
+        "--pc",
+        "--pm",
+        "--eta-c",
+        "--eta-m",
+        "--slope",
+        "--port",
+        "--domain-id",
     }
-)  # fmt: skip
+)
 """Numeric options that are counts, ratios or indices: no unit."""
 
 

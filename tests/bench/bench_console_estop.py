@@ -43,8 +43,14 @@ from vbench_core import contract  # noqa: E402
 from vbench_core.playback import played  # noqa: E402
 from vbench_core.road import generate, make_spec  # noqa: E402
 
-ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
-        "--disable-component-update", "--disable-sync", "--no-first-run"]  # fmt: skip
+ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
 DURATION_S = 12.0
 
 
@@ -101,10 +107,21 @@ class Bench:
         self.port = _port()
         vb = str(REPO / ".venv" / "bin" / "vbench")
         self.proc = subprocess.Popen(
-            [vb, "console", "--port", str(self.port), "--out", str(self.out),
-             "--domain-id", str(domain)],
-            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, start_new_session=True,
-        )  # fmt: skip
+            [
+                vb,
+                "console",
+                "--port",
+                str(self.port),
+                "--out",
+                str(self.out),
+                "--domain-id",
+                str(domain),
+            ],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            text=True,
+            start_new_session=True,
+        )
         assert self.proc.stdout is not None
         self.url = ""
         while not self.url:

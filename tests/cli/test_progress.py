@@ -81,9 +81,15 @@ def test_remaining_time_is_the_work_left_at_the_pace_since_the_first_point() -> 
 
 def test_optimise_prints_an_eta_on_every_generation_but_the_last(tmp_path: Path) -> None:
     r = vbench_inprocess(
-        "optimise", "suspension", "--pop-size", "8", "--generations", "3",
-        "--out", str(tmp_path / "o"),
-    )  # fmt: skip
+        "optimise",
+        "suspension",
+        "--pop-size",
+        "8",
+        "--generations",
+        "3",
+        "--out",
+        str(tmp_path / "o"),
+    )
     assert r.returncode == 0, r.stderr
     gens = [line for line in r.stdout.splitlines() if line.startswith("gen ")]
     assert [g.split()[1] for g in gens] == ["1/3", "2/3", "3/3"]
@@ -93,9 +99,19 @@ def test_optimise_prints_an_eta_on_every_generation_but_the_last(tmp_path: Path)
 
 def test_bench_zdt_says_run_k_of_n_with_an_eta(tmp_path: Path) -> None:
     r = vbench_inprocess(
-        "optimise", "bench-zdt", "--seeds", "2", "--generations", "3", "--problems", "zdt1",
-        "--algorithms", "ours-nsga2", "--results", str(tmp_path / "z.json"),
-    )  # fmt: skip
+        "optimise",
+        "bench-zdt",
+        "--seeds",
+        "2",
+        "--generations",
+        "3",
+        "--problems",
+        "zdt1",
+        "--algorithms",
+        "ours-nsga2",
+        "--results",
+        str(tmp_path / "z.json"),
+    )
     assert r.returncode == 0, r.stderr
     lines = r.stderr.splitlines()
     assert re.fullmatch(r"run 1/2: zdt1 ours-nsga2 seed 0 \(\d+ s, ETA \d+ s\)", lines[0])
@@ -104,9 +120,18 @@ def test_bench_zdt_says_run_k_of_n_with_an_eta(tmp_path: Path) -> None:
     doc = json.loads((tmp_path / "z.json").read_text())
     assert [run["seed"] for run in doc["runs"]] == [0, 1]
     js = vbench_inprocess(
-        "optimise", "bench-zdt", "--seeds", "1", "--generations", "2", "--problems", "zdt1",
-        "--algorithms", "ours-nsga2", "--json",
-    )  # fmt: skip
+        "optimise",
+        "bench-zdt",
+        "--seeds",
+        "1",
+        "--generations",
+        "2",
+        "--problems",
+        "zdt1",
+        "--algorithms",
+        "ours-nsga2",
+        "--json",
+    )
     assert js.returncode == 0 and json.loads(js.stdout)["runs"][0]["problem"] == "zdt1"
 
 

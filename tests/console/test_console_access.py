@@ -29,10 +29,19 @@ def _port() -> int:
 def _start(procs: Processes, tmp: Path, *extra: str) -> tuple[Any, list[str]]:
     port = _port()
     p = procs.start(
-        [vbench_exe(), "console", "--port", str(port), "--out", str(tmp / "bags"),
-         "--domain-id", str(next_domain()), *extra],
+        [
+            vbench_exe(),
+            "console",
+            "--port",
+            str(port),
+            "--out",
+            str(tmp / "bags"),
+            "--domain-id",
+            str(next_domain()),
+            *extra,
+        ],
         dict(os.environ, PYTHONUNBUFFERED="1"),
-    )  # fmt: skip
+    )
     lines: list[str] = []
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:

@@ -75,11 +75,19 @@ class Console:
         env.pop("ROS_DOMAIN_ID", None)
         self.proc = procs.start(
             [
-                vbench_exe(), "console", "--port", str(self.port), "--out", str(self.out),
-                "--campaigns", str(camps), "--domain-id", str(next_domain()),
+                vbench_exe(),
+                "console",
+                "--port",
+                str(self.port),
+                "--out",
+                str(self.out),
+                "--campaigns",
+                str(camps),
+                "--domain-id",
+                str(next_domain()),
             ],
             env,
-        )  # fmt: skip
+        )
         assert self.proc.stdout is not None
         deadline = time.monotonic() + 60
         self.url = ""
