@@ -84,6 +84,8 @@ class Progress:
     bench_samples: int | None = None
     first: tuple[float, int] | None = None
     """(monotonic time, sample) of the first status with a sample: the pace for the ETA."""
+    interrupted: bool = False
+    """A Ctrl-C asked the road node to stop (its stop service answered)."""
 
 
 class StatusWatcher:
@@ -145,10 +147,12 @@ class StatusWatcher:
         """How many publishers this process sees on ``topic``."""
         return self.node.count_publishers(topic)
 
-    def request_stop(self) -> None:
-        """Ask the road node to taper out."""
-        if self.stop_client.service_is_ready():
-            self.stop_client.call_async(self._trigger.Request())
+    def request_stop(self) -> bool:
+        """Ask the road node to taper out; False when its stop service is not up yet."""
+        if not self.stop_client.service_is_ready():
+            return False
+        self.stop_client.call_async(self._trigger.Request())
+        return True
 
     def close(self) -> None:
         """End the watcher node."""
@@ -261,6 +265,8 @@ def execute(spec: RunSpec, on_progress: Callable[[Progress], None] | None = None
         if ended_early:  # the recorder's verdict names the loss; this names its cause
             summary = with_cause(summary, ended_early)
         summary["bag"] = str(spec.bag)
+        # a Ctrl-C (or the console's Stop of a campaign) stopped this run: a campaign ends here
+        summary["interrupted"] = watcher.progress.interrupted or interrupted.is_set()
         summary["wall_s"] = time.monotonic() - t_start
         summary["road_wall_s"] = t_road
         summary["road_exit"] = road.returncode
@@ -411,9 +417,9 @@ def _watch(
                 ended_early = f"the bench node ended mid-run (exit code {p.returncode})"
                 with contextlib.suppress(ProcessLookupError):
                     road.send_signal(signal.SIGINT)
-        if interrupted.is_set():
-            watcher.request_stop()
+        if interrupted.is_set() and watcher.request_stop():  # asked again until it is up
             interrupted.clear()
+            watcher.progress.interrupted = True
         if on_progress is not None:
             on_progress(watcher.progress)
         time.sleep(0.1)

@@ -24,7 +24,7 @@ from vbench_core.campaign import campaign_runs, load_campaign
 from vbench_core.drive import load_drive, require_drive
 from vbench_core.errors import ConfigError, VbenchError
 from vbench_core.eta import fmt_duration
-from vbench_core.exitcodes import outcome_exit
+from vbench_core.exitcodes import EXIT_INTERRUPTED, outcome_exit
 from vbench_core.grammar import OneLineParser, example, renamed
 from vbench_core.playback import played, ramp_samples
 from vbench_core.road import generate, make_spec
@@ -525,6 +525,14 @@ def cmd_campaign(args: argparse.Namespace) -> int:
         worst = max(worst, outcome_exit(s["outcome"]))
         if not args.json:
             print_summary(s)
+        if s.get("interrupted") and i + 1 < len(plans):  # Ctrl-C: no further run starts
+            print(
+                f"campaign {camp['name']}: interrupted during run {i + 1}/{len(plans)}; "
+                f"{len(plans) - i - 1} run(s) not run",
+                file=sys.stderr,
+            )
+            worst = max(worst, EXIT_INTERRUPTED)
+            break
     (folder / "campaign.json").write_text(
         json.dumps(
             {
@@ -558,6 +566,7 @@ def campaign_line(i: int, plans: list[Any], elapsed_s: float, seed: int) -> str:
 def campaign_table(plans: list[Any], results: list[dict[str, Any]]) -> str:
     """Every run's outcome and headline figures, one row each."""
     rows = [("run", "suspension", "seed", "outcome", "accel m/s^2", "defl mm", "tyre N")]
+    results = [*results, *({"outcome": "not run"} for _ in plans[len(results) :])]
     for (ns, plan), r in zip(plans, results, strict=True):
         has = "rms_accel_mps2" in r
         rows.append(

@@ -68,6 +68,9 @@ def test_a_campaign_says_run_k_of_n_with_its_eta_and_ends_with_a_table() -> None
     row = "air_spring air_spring 1 completed 0.7353 20.020 2968.5"
     assert table[1].split() == row.split()
     assert table[2].split()[3:] == ["tripped", "-", "-", "-"]
+    # a campaign ended by Ctrl-C after its first run: the others are listed as not run
+    cut = campaign_table(plans, results[:1]).splitlines()
+    assert [r.split()[3:5] for r in cut[2:]] == [["not", "run"], ["not", "run"]]
 
 
 def test_remaining_time_is_the_work_left_at_the_pace_since_the_first_point() -> None:

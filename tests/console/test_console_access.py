@@ -103,3 +103,99 @@ def test_presses_need_the_controlling_session_and_checked_input(
     status, out = _call(f"{base}/reset", {"acknowledged": ""}, {"X-Session": first})
     assert (status, out["error"]) == (400, "nothing to reset: no trip or e-stop is latched")
     assert not list((tmp_path / "bags").glob("run-*"))  # nothing started
+
+
+def test_another_site_is_refused(procs: Processes, tmp_path: Path) -> None:
+    port, _ = _start(procs, tmp_path)
+    base = f"http://127.0.0.1:{port}"
+    status, out = _call(f"{base}/", headers={"Host": f"evil.example:{port}"})  # DNS rebinding
+    assert (status, out["error"]) == (403, "this console answers its own pages only")
+    status, out = _call(f"{base}/api/session", {}, {"Origin": "http://evil.example"})
+    assert status == 403
+    assert _call(f"{base}/api/session", {}, {"Origin": f"http://localhost:{port}"})[0] == 200
+
+
+def test_estop_from_any_page_latches_and_a_restarted_console_stays_latched(
+    procs: Processes, tmp_path: Path
+) -> None:
+    port, _ = _start(procs, tmp_path)
+    base = f"http://127.0.0.1:{port}/api"
+    sid = _call(f"{base}/session", {})[1]["session"]
+    assert _call(f"{base}/estop", {}, {"X-Session": "never-joined"}) == (200, {"ok": True})
+    view = _call(f"{base}/view", headers={"X-Session": sid})[1]
+    assert view["state"] == "e-stopped"
+    assert view["reason"] == "e-stop pressed by console/unknown-page"
+    procs.end_all()  # the console ends (SIGTERM); its folder keeps the latch
+    port, _ = _start(procs, tmp_path)
+    base = f"http://127.0.0.1:{port}/api"
+    sid = _call(f"{base}/session", {})[1]["session"]
+    view = _call(f"{base}/view", headers={"X-Session": sid})[1]
+    assert view["state"] == "e-stopped" and view["reason"].startswith("e-stop pressed by")
+    assert any(e["text"].startswith("restarted latched:") for e in view["events"])
+    run = {"kind": "run", "speed_kmh": 15, "duration_s": 5, "realtime": False}
+    assert _call(f"{base}/check", run, {"X-Session": sid})[0] == 200
+    status, out = _call(f"{base}/start", run, {"X-Session": sid})
+    assert status == 400 and out["error"].startswith("reset first: e-stop pressed by")
+    ok = _call(f"{base}/reset", {"acknowledged": view["reason"]}, {"X-Session": sid})
+    assert ok == (200, {"ok": True}) and not (tmp_path / "bags" / "latched.json").exists()
+
+
+CAMPAIGN = """\
+name: two_runs
+suspensions: [hp_original, hp_optimised]
+road_class: D
+speed_kmh: 15
+duration_s: 20
+highpass_hz: 0.1
+method: spectral
+seed: 3
+repeats: 1
+pause_s: 0
+"""
+
+
+def _wait_view(base: str, sid: str, cond: Any, timeout: float = 180.0) -> dict[str, Any]:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        v = _call(f"{base}/view", headers={"X-Session": sid})[1]
+        if cond(v):
+            return v
+        time.sleep(0.2)
+    raise AssertionError(v)
+
+
+@pytest.mark.slow
+def test_stop_or_estop_ends_a_campaign_and_its_first_bag_holds_the_presses(
+    procs: Processes, tmp_path: Path
+) -> None:
+    from rosbags.highlevel import AnyReader
+
+    camps = tmp_path / "campaigns"
+    camps.mkdir()
+    (camps / "two_runs.yaml").write_text(CAMPAIGN)
+    port, _ = _start(procs, tmp_path, "--campaigns", str(camps))
+    base = f"http://127.0.0.1:{port}/api"
+    sid = _call(f"{base}/session", {})[1]["session"]
+    camp = {"kind": "campaign", "campaign": "two_runs.yaml", "realtime": False}
+    for press in ("stop", "estop"):
+        assert _call(f"{base}/check", camp, {"X-Session": sid})[1]["ok"]
+        assert _call(f"{base}/start", camp, {"X-Session": sid}) == (200, {"ok": True})
+        _wait_view(base, sid, lambda v: v["state"] == "running")
+        assert _call(f"{base}/{press}", {}, {"X-Session": sid}) == (200, {"ok": True})
+        v = _wait_view(base, sid, lambda v: v["job"]["exit_code"] is not None)
+        outcomes = [q["outcome"] for q in v["progress"]["queue"]]
+        assert outcomes == ["stopped" if press == "stop" else "tripped", "not run"], outcomes
+        assert v["job"]["outcome"] == "interrupted"  # the campaign's own exit: 130
+        bags = sorted(tmp_path.glob("bags/campaign-*/two_runs/hp_original"))
+        with AnyReader([bags[-1]]) as rd:
+            conns = [c for c in rd.connections if c.topic == "/vbench/events"]
+            texts = [rd.deserialize(raw, c.msgtype).msg for c, _, raw in rd.messages(conns)]
+        # first what was carried from before (the last campaign's end), then this one's start
+        starts = [i for i, x in enumerate(texts) if x.startswith("start campaign: two_runs")]
+        assert len(starts) == 1 and texts[starts[0] + 1].startswith("run 1/2:"), texts
+        carried = texts[: starts[0]]
+        assert carried == ([] if press == "stop" else ["campaign ended: interrupted (exit 130)"])
+        assert ("stop pressed" if press == "stop" else "E-STOP pressed") in texts, texts
+        assert not list(tmp_path.glob("bags/campaign-*/two_runs/hp_optimised"))
+        if press == "estop":
+            assert any(x.startswith("trip (estop") for x in texts), texts

@@ -141,13 +141,13 @@ def _wait(page: Any, cond: Any, timeout: float = 120.0, what: str = "") -> None:
     )
 
 
-def _choose_run(page: Any, duration: str = "20", speed: str = "15") -> None:
+def _choose_run(page: Any, duration: str = "20", speed: str = "15", pace: str = "0") -> None:
     page.select_option("#kind", "run")
     page.select_option("#suspension", "hp_original")
     page.fill("#speed_kmh", speed)
     page.fill("#duration_s", duration)
     page.fill("#seed", "1")
-    page.select_option("#realtime", "0")  # accelerated rehearsal: the test's time
+    page.select_option("#realtime", pace)  # "0": accelerated rehearsal, the test's time
     page.click("#check")
     page.wait_for_selector("#verdict-text, #error:not(:empty)")
 
@@ -175,7 +175,7 @@ def test_a_20_s_run_goes_through_its_states_to_a_complete_bag(
 ) -> None:
     page = _open(browser, console.url)
     assert page.text_content("#mode") == "SIMULATED"
-    _choose_run(page)
+    _choose_run(page, pace="1")  # real time: every state lasts long enough to be seen
     assert "PASS" in page.text_content("#verdict-text")
     page.click("#start")
     _wait(page, lambda: _state(page) == "running", 90, "running")
@@ -199,6 +199,13 @@ def test_a_20_s_run_goes_through_its_states_to_a_complete_bag(
     texts = [m.msg for _, m in msgs[contract.EVENTS.name]]
     assert any(x.startswith("start run: --suspension hp_original") for x in texts), texts
     assert "state running" in texts and "state ramp-out" in texts
+    # the events' stamps are on the sample clock: a state change lies among the samples
+    fb = msgs[contract.ACTUATOR_FEEDBACK.name]
+    sp = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for _, m in fb]
+    for _, m in msgs[contract.EVENTS.name]:
+        if m.msg in ("state running", "state ramp-out"):
+            stamp = m.stamp.sec * 10**9 + m.stamp.nanosec
+            assert min(sp) <= stamp <= max(sp), (m.msg, stamp, min(sp), max(sp))
     report = page.get_attribute("#report-link", "href")
     r = page.request.get(console.url.rstrip("/") + "/" + report)
     assert r.status == 200 and "RMS sprung acceleration" in r.text()

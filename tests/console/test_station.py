@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from tests.conftest import vbench_inprocess
-from vbench_cli.station_control import InputError, RunRequest, request_from
+from vbench_cli.console_request import InputError, RunRequest, request_from
 from vbench_core.safety import load_limits
 from vbench_core.station import STATES, Trace, meters, page_state, present_values
 
@@ -98,6 +98,10 @@ def test_what_a_page_sends_is_checked_field_by_field() -> None:
         ({"kind": "run", "rm": "-rf"}, "unknown field(s): rm"),
         ({"kind": "run", "suspension": ["x"]}, "suspension: not a string"),
         ([1, 2], "the request is not a JSON object"),
+        ({"kind": "run", "speed_kmh": True}, "speed kmh: not a number: True"),
+        ({"kind": "run", "seed": 1.7}, "seed: not a whole number: 1.7"),
+        ({"kind": "run", "suspension": "/etc/passwd"}, "suspension: '/etc/passwd' is not one of"),
+        ({"kind": "run", "duration_s": 1e6}, "duration: at most 14400 s from the console"),
     ):
         with pytest.raises(InputError, match=re.escape(why)):
             request_from(body)  # type: ignore[arg-type]
