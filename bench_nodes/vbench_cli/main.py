@@ -20,6 +20,7 @@ COMMANDS = (
     "road",
     "simulate",
     "run",
+    "campaign",
     "compare",
     "optimise",
     "view",

@@ -411,7 +411,7 @@ def test_a_target_at_another_rate_is_resampled_and_says_so(
 
 
 def test_the_zoomed_window_is_centred_on_the_largest_excursion_inside_the_record() -> None:
-    from vbench_cli.drive import zoom_window
+    from vbench_cli.drive_report import zoom_window
 
     x = np.zeros(20_000)  # 20 s at 1 kHz
     x[12_345] = -3.0  # the largest excursion, below the mean

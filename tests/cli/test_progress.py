@@ -13,7 +13,7 @@ import pytest
 
 from bench_nodes.runner import Progress, eta_s, progress_line
 from tests.conftest import vbench_inprocess
-from vbench_cli.run import campaign_line, campaign_table
+from vbench_cli.campaign import campaign_line, campaign_table
 from vbench_core.eta import fmt_duration, remaining_s
 
 
