@@ -9,7 +9,6 @@ request. See :mod:`vbench_cli.station_control` for who may act and what runs.
 from __future__ import annotations
 
 import argparse
-import ipaddress
 import os
 import secrets
 import shutil
@@ -19,6 +18,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from vbench_cli import listen
 from vbench_core.errors import ConfigError, VbenchError
 from vbench_core.grammar import example
 
@@ -56,19 +56,14 @@ def register(sub: Any) -> None:
     p.set_defaults(func=cmd_console)
 
 
-def _loopback(addr: str) -> bool:
-    try:
-        return ipaddress.ip_address(addr).is_loopback
-    except ValueError:
-        return addr == "localhost"
-
-
 def cmd_console(args: argparse.Namespace) -> int:
     """Serve the console until Ctrl-C."""
     if not 1 <= args.port <= 65535:
         raise ConfigError(f"--port must be in 1..65535, got {args.port}")
     if not args.campaigns.is_dir():
         raise ConfigError(f"--campaigns '{args.campaigns}' is not a folder")
+    listen.require_free(args.listen, args.port, "--listen")  # one line, before any node
+    local = listen.is_loopback(args.listen, args.port, "--listen")
     from vbench_cli.run import configure_network  # the run's own network rules
 
     ns = argparse.Namespace(
@@ -82,7 +77,7 @@ def cmd_console(args: argparse.Namespace) -> int:
     if args.out.exists() and not args.out.is_dir():
         raise ConfigError(f"--out '{args.out}' is a file: it names the folder the runs go into")
     args.out.mkdir(parents=True, exist_ok=True)
-    token = None if _loopback(args.listen) else secrets.token_urlsafe(16)
+    token = None if local else secrets.token_urlsafe(16)
 
     import uvicorn
 
@@ -114,7 +109,7 @@ def cmd_console(args: argparse.Namespace) -> int:
         vbench=vbench,
     )
     app = make_app(station, PAGE, token)
-    host = "localhost" if _loopback(args.listen) else args.listen
+    host = "localhost" if local else args.listen
     url = f"http://{host}:{args.port}/" + (f"?token={token}" if token else "")
     mode = "HARDWARE" if args.hardware else "SIMULATED (rehearsal)"
     print(f"vbench console: {mode}; {net}; runs into {args.out}", flush=True)

@@ -4,6 +4,7 @@ validation of what a page sends (no ROS, no browser)."""
 from __future__ import annotations
 
 import re
+import socket
 from pathlib import Path
 
 import pytest
@@ -122,5 +123,11 @@ def test_console_bad_options_are_one_line_exit_2(
     )
     r = vbench_inprocess("console", "--campaigns", str(tmp_path / "none"))
     assert r.returncode == 2 and "is not a folder" in r.stderr
+    with socket.socket() as taken:  # a port in use: refused before any node starts
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = str(taken.getsockname()[1])
+        r = vbench_inprocess("console", "--port", port, "--campaigns", str(tmp_path))
+    assert r.returncode == 2 and f"--listen: cannot listen on 127.0.0.1:{port}" in r.stderr
     r = vbench_inprocess("console", "--hardware")
     assert r.returncode == 2 and "--hardware needs an explicit ROS domain" in r.stderr
